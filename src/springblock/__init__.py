@@ -1,0 +1,22 @@
+"""springblock: static and dynamic friction of patterned elastic surfaces with the 2-D
+spring-block model of Costagliola, Bosia & Pugno, J. Mech. Phys. Solids 112 (2018) 50-65.
+
+    >>> import springblock as sb
+    >>> result = sb.simulate(sb.Parameters(nx=20, ny=20))
+    >>> result.mu_s, result.mu_d
+"""
+
+from importlib.metadata import PackageNotFoundError, version
+
+try:
+    __version__ = version("springblock")
+except PackageNotFoundError:  # running from a source tree that is not installed
+    __version__ = "0+unknown"
+
+from .engine import Run, State, init_state, simulate
+from .errors import ConfigError, IncompleteRunError, SpringblockError
+from .params import Parameters
+from .result import Result
+
+__all__ = ["Parameters", "Result", "Run", "State", "simulate", "init_state", "ConfigError",
+           "IncompleteRunError", "SpringblockError", "__version__"]

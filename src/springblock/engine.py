@@ -1,0 +1,257 @@
+"""The time loop: initial state, event skip, recording, stopping rules.
+
+:func:`simulate` is the entry point: ``simulate(params, contact=None) -> Result``. The state is
+plain data (:class:`State`); the compiled :func:`springblock.kernels` advance it in chunks, and
+this module decides where a run ends:
+
+- with ``params.duration`` set, after exactly that simulated time;
+- otherwise ``params.kinetic_duration`` after full detachment (every contact block has slipped at
+  least once), or at ``params.max_duration`` if full detachment never comes.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from . import kernels as K
+from .params import Parameters
+from .rng import draw_pairs
+from .surface import check_mask
+
+# Planes of a field snapshot, in the order the kernel copies them.
+SNAPSHOT_FIELDS = ("ux", "uy", "vx", "vy", "fx", "fy", "slipping")
+PEAK_SLOT, FULL_SLOT = 0, 1
+
+# Meshes at least this large run the row-parallel kernel; smaller ones the serial one, for which
+# the cost of starting threads every pass would exceed the work.
+PARALLEL_MIN_BLOCKS = 4096
+
+
+@dataclass
+class State:
+    """Everything that evolves in a run, at the start of step ``step`` (time ``step * h``).
+
+    Arrays have shape (nx, ny): displacements ``ux, uy`` [m] from the rest positions, velocities
+    ``vx, vy`` [m/s], ``slipping`` (1 while a contact block slips), ``ever`` (1 once it has
+    slipped), the current coefficients ``mu_s, mu_d`` and ``draws``, the number of the draw each
+    block uses (its random-generator state).
+    """
+
+    step: int
+    ux: np.ndarray
+    uy: np.ndarray
+    vx: np.ndarray
+    vy: np.ndarray
+    slipping: np.ndarray
+    ever: np.ndarray
+    mu_s: np.ndarray
+    mu_d: np.ndarray
+    draws: np.ndarray
+
+
+def init_state(params: Parameters, contact: np.ndarray) -> State:
+    """All blocks at rest at their rest positions, stuck, with draw 0 of their coefficients.
+
+    Blocks outside the contact have zero coefficients (they never touch the plane).
+    """
+    shape = (params.nx, params.ny)
+    blocks = np.arange(params.nx * params.ny)
+    mu_s, mu_d = draw_pairs(params.seed, blocks, 0, params.mu_s_mean, params.mu_s_sd,
+                            params.mu_d_mean, params.mu_d_sd)
+    mu_s = np.where(contact, mu_s.reshape(shape), 0.0)
+    mu_d = np.where(contact, mu_d.reshape(shape), 0.0)
+    z = lambda: np.zeros(shape)  # noqa: E731
+    return State(0, z(), z(), z(), z(), np.zeros(shape, np.int8), np.zeros(shape, np.int8),
+                 np.ascontiguousarray(mu_s), np.ascontiguousarray(mu_d), np.zeros(shape, np.int64))
+
+
+def default_max_duration(params: Parameters, contact_fraction: float) -> float:
+    """Cap [s] on a run without a fixed duration: five times the static time scale (thresholds
+    scale with the load per contact block, 1 / contact fraction) plus the kinetic phase."""
+    return 5.0 * params.static_time_estimate / contact_fraction + params.kinetic_duration
+
+
+class Run:
+    """One run of the model: the state, its work arrays and its records, advanced in chunks.
+
+    :func:`simulate` is the usual entry point; use this class to drive a run step by step
+    (``advance``), to start from a prepared :class:`State`, or to run a frictionless mesh
+    (``contact`` all False, allowed here only).
+
+    Parameters are those of :func:`simulate`; ``state`` replaces the initial state.
+    """
+
+    def __init__(self, params: Parameters, contact=None, *, parallel: bool | None = None,
+                 threads: int | None = None, event_skip: bool = True, state: State | None = None,
+                 allow_no_contact: bool = False):
+        if allow_no_contact and contact is not None and not np.asarray(contact).any():
+            contact = np.zeros((params.nx, params.ny), dtype=bool)
+        else:
+            contact = check_mask(contact, params.nx, params.ny)
+        self.params = params
+        self.contact = contact
+        self.n_contact = int(np.count_nonzero(contact))
+        n_free = contact.size - self.n_contact
+        # A mesh without contact has no load to share: F_n is irrelevant, mu is reported as 0.
+        F_n = params.F_n(self.n_contact) if self.n_contact else 0.0
+        self.fn = np.where(contact, F_n, 0.0)
+        h = params.time_step
+        self.sps = params.steps_per_sample
+
+        self.fixed = params.duration is not None
+        if self.fixed:
+            self.n_max = max(1, round(params.duration / h))
+            self.max_duration = params.duration
+        else:
+            frac = max(self.n_contact, 1) / contact.size
+            self.max_duration = params.max_duration or default_max_duration(params, frac)
+            self.n_max = max(1, round(self.max_duration / h))
+        self.kinetic_steps = max(1, round(params.kinetic_duration / h))
+        self.n_end = self.n_max
+
+        self.snap_steps = np.array(sorted({round(t / h) for t in params.snapshot_times
+                                           if round(t / h) <= self.n_max}), dtype=np.int64)
+        n_slots = 2 + len(self.snap_steps)
+        self.snaps = np.zeros((n_slots, len(SNAPSHOT_FIELDS), params.nx, params.ny))
+        self.snap_time = np.full(n_slots, np.nan)
+        n_rec = self.n_max // self.sps + 1
+        self.rec = {name: np.full(n_rec, np.nan) for name in ("mu", "ffx", "ffy", "slx", "sly", "slip", "ever")}
+
+        self.state = state if state is not None else init_state(params, contact)
+        shape = contact.shape
+        self.work = [np.zeros(shape) for _ in range(14)]
+        self.row_f = np.zeros((params.nx, 4))
+        self.row_i = np.zeros((params.nx, 2), np.int64)
+        self.istat = np.zeros(7, np.int64)
+        self.istat[K.I_PEAK_STEP] = -1
+        self.istat[K.I_FULL_STEP] = -1
+        self.istat[K.I_N_SLIP] = int(np.count_nonzero(self.state.slipping))
+        self.fstat = np.zeros(3)
+        self.fstat[K.F_MU_PEAK] = -1.0
+
+        if parallel is None:
+            parallel = contact.size >= PARALLEL_MIN_BLOCKS
+        if threads is not None:
+            numba.set_num_threads(threads)
+        self.parallel = bool(parallel)
+        self._advance = K.kernels(self.parallel)["advance"]
+        Vx, Vy = params.slider_direction
+        V = params.slider_velocity
+        self._consts = (params.spacing, params.K_int, 0.5 * params.K_int, params.K_s, V * Vx, V * Vy,
+                        params.mass, params.damping, params.damping_mode == "relative", h, params.F_N,
+                        np.int64(params.seed), params.redraw_on_restick, params.mu_s_mean,
+                        params.mu_s_sd, params.mu_d_mean, params.mu_d_sd, max(self.n_contact, 1),
+                        n_free, bool(event_skip))
+        self.wall_time = 0.0
+
+    @property
+    def step(self) -> int:
+        return self.state.step
+
+    @property
+    def done(self) -> bool:
+        return self.state.step >= self.n_end or not math.isfinite(self.fstat[K.F_MU_LAST])
+
+    def advance(self, n_stop: int) -> int:
+        """Advance to step ``min(n_stop, end of run)`` (earlier at full detachment, where the end
+        of the run is then fixed); return the step reached."""
+        st = self.state
+        r = self.rec
+        stop = min(n_stop, self.n_end)
+        if st.step >= stop:
+            return st.step
+        t0 = _time.perf_counter()
+        st.step = self._advance(
+            st.ux, st.uy, st.vx, st.vy, st.slipping, st.ever, st.mu_s, st.mu_d, st.draws,
+            *self.work, self.row_f, self.row_i, self.contact, self.fn, *self._consts,
+            st.step, stop, not self.fixed, self.sps,
+            r["mu"], r["ffx"], r["ffy"], r["slx"], r["sly"], r["slip"], r["ever"],
+            self.snap_steps, self.snaps, self.snap_time, self.istat, self.fstat)
+        self.wall_time += _time.perf_counter() - t0
+        if not self.fixed and self.istat[K.I_FULL_STEP] >= 0:
+            self.n_end = min(self.n_max, int(self.istat[K.I_FULL_STEP]) + self.kinetic_steps)
+        return st.step
+
+    def run(self, progress: bool = False):
+        """Advance to the end of the run and return its :class:`~springblock.result.Result`."""
+        h = self.params.time_step
+        # Chunks of about 2e7 block-steps keep the progress bar alive at no measurable cost.
+        chunk = max(64, int(2e7 // self.contact.size))
+        bar = _progress_bar(self.n_end * h, progress)
+        while not self.done:
+            self.advance(self.state.step + chunk)
+            if bar is not None:
+                bar.total = self.n_end * h
+                bar.n = self.state.step * h
+                bar.refresh()
+        if bar is not None:
+            bar.close()
+        return self.result()
+
+    def result(self):
+        """The :class:`~springblock.result.Result` of the steps run so far."""
+        from .result import Result
+
+        h = self.params.time_step
+        n = self.state.step
+        n_samples = (n - 1) // self.sps + 1 if n > 0 else 0
+        series = {k: v[:n_samples].copy() for k, v in self.rec.items()}
+        series["time"] = np.arange(n_samples) * (self.sps * h)
+        snapshots = {}
+        labels = ["peak", "full_detachment"] + [f"t={s * h:.6g}s" for s in self.snap_steps]
+        for slot, label in enumerate(labels):
+            if math.isfinite(self.snap_time[slot]):
+                snapshots[label] = (float(self.snap_time[slot]), self.snaps[slot].copy())
+        istat, fstat = self.istat, self.fstat
+        stats = {
+            "steps": int(n),
+            "steps_skipped": int(istat[K.I_N_SKIPPED]),
+            "peak_step": int(istat[K.I_PEAK_STEP]),
+            "full_detachment_step": int(istat[K.I_FULL_STEP]),
+            "kinetic_steps": int(istat[K.I_KIN_STEPS]),
+            "mu_peak": float(fstat[K.F_MU_PEAK]),
+            "mu_kinetic_sum": float(fstat[K.F_MU_KIN_SUM]),
+            "wall_time": self.wall_time,
+            "max_duration": self.max_duration,
+            "finite": bool(math.isfinite(fstat[K.F_MU_LAST])),
+            "parallel": self.parallel,
+            "threads": int(numba.get_num_threads()) if self.parallel else 1,
+        }
+        return Result(params=self.params, contact=self.contact, series=series, snapshots=snapshots,
+                      stats=stats, final_state=self.state)
+
+
+def simulate(params: Parameters, contact=None, *, progress: bool = False, parallel: bool | None = None,
+             threads: int | None = None, event_skip: bool = True):
+    """Run the spring-block model and return a :class:`~springblock.result.Result`.
+
+    Parameters
+    ----------
+    params:
+        Physical and numerical parameters (SI).
+    contact:
+        Boolean contact mask of shape (nx, ny); None for a smooth surface.
+    progress:
+        Show a progress bar (it appears only if the run lasts more than two seconds).
+    parallel:
+        Use the row-parallel kernel; default: for meshes of at least 4096 blocks.
+    threads:
+        Number of threads of the parallel kernel (default: Numba's, i.e. all cores).
+    event_skip:
+        Jump over intervals in which every block is stuck (exact; see docs/model.md).
+    """
+    return Run(params, contact, parallel=parallel, threads=threads, event_skip=event_skip).run(progress)
+
+
+def _progress_bar(total: float, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="s", unit_scale=True, delay=2.0, desc="simulated time",
+                bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} s [{elapsed}<{remaining}]")
