@@ -36,3 +36,23 @@ def check_mask(contact, nx: int, ny: int) -> np.ndarray:
 def contact_fraction(contact: np.ndarray) -> float:
     """Fraction of the blocks in contact, S / S_tot."""
     return float(np.count_nonzero(contact)) / contact.size
+
+
+def from_spec(spec, nx: int, ny: int) -> np.ndarray:
+    """Contact mask from a ``[surface]`` table of a config (or a bare pattern name).
+
+    ``None``, ``{}``, ``"smooth"`` and ``{"pattern": "smooth"}`` give the smooth surface.
+    """
+    if spec is None:
+        return smooth(nx, ny)
+    if isinstance(spec, str):
+        spec = {"pattern": spec}
+    if not isinstance(spec, dict):
+        raise ConfigError("surface", f"expected a table or a pattern name, got {spec!r}")
+    spec = dict(spec)
+    pattern = spec.pop("pattern", "smooth")
+    if pattern == "smooth":
+        if spec:
+            raise ConfigError(f"surface.{next(iter(spec))}", "unknown key for pattern 'smooth'")
+        return smooth(nx, ny)
+    raise ConfigError("surface.pattern", f"unknown pattern {pattern!r}; allowed: smooth")
