@@ -123,10 +123,6 @@ class Run:
         self.rec = {name: np.full(n_rec, np.nan) for name in ("mu", "ffx", "ffy", "slx", "sly", "slip", "ever")}
 
         self.state = state if state is not None else init_state(params, contact)
-        shape = contact.shape
-        self.work = [np.zeros(shape) for _ in range(14)]
-        self.row_f = np.zeros((params.nx, 4))
-        self.row_i = np.zeros((params.nx, 2), np.int64)
         self.istat = np.zeros(7, np.int64)
         self.istat[K.I_PEAK_STEP] = -1
         self.istat[K.I_FULL_STEP] = -1
@@ -168,7 +164,7 @@ class Run:
         t0 = _time.perf_counter()
         st.step = self._advance(
             st.ux, st.uy, st.vx, st.vy, st.slipping, st.ever, st.mu_s, st.mu_d, st.draws,
-            *self.work, self.row_f, self.row_i, self.contact, self.fn, *self._consts,
+            self.contact, self.fn, *self._consts,
             st.step, stop, not self.fixed, self.sps,
             r["mu"], r["ffx"], r["ffy"], r["slx"], r["sly"], r["slip"], r["ever"],
             self.snap_steps, self.snaps, self.snap_time, self.istat, self.fstat)

@@ -3,22 +3,29 @@
 Arrays are indexed ``[i, j]`` (i along x, j along y), shape (nx, ny), displacements ``u = r - r0``
 in metres, velocities in m/s, forces in newtons. The physics is that of ``docs/model.md``:
 
-- spring from i to j, bond vector b = r0_j - r0_i, rest length |b|, stiffness k:
-  F_ij = k (r_ij - |b|) (b + u_j - u_i) / r_ij, with r_ij - |b| computed as
-  (2 b.du + du.du) / (r_ij + |b|) to avoid cancellation;
+- spring from block a to block b, rest bond vector c = r0_b - r0_a, stiffness k:
+  F_ab = k (r_ab - |c|) (c + u_b - u_a) / r_ab, with r_ab - |c| computed as
+  (2 c.du + du.du) / (r_ab + |c|) to avoid cancellation;
 - shear spring F_s = K_s (V t - u);
 - stuck contact block: held fixed, F_fr = -F_mot; slipping contact block:
   F_fr = -mu_d F_n v/|v| (direction of F_mot while v = 0); non-contact block: no friction;
-- damping -gamma m v (absolute) or -gamma m sum_j (v_i - v_j) (relative);
+- damping -gamma m v (absolute) or -gamma m sum_j (v_i - v_j) (relative, a pair force);
 - fixed-step RK4 over the blocks that move, stick/slip updated between steps.
 
-Every reduction over blocks is made per row and then summed in row order, so results do not
-depend on the number of threads.
+Speed comes from three choices (see docs/performance.md):
+
+- every spring force is computed once per stage into a *bond array* (Newton's third law), one
+  array per bond direction, zero-padded so that summing the forces on a block needs no branch;
+- the loops over a row are simple enough for LLVM to vectorise them (no branches, Numba's
+  ``error_model="numpy"`` so that a division carries no Python zero check);
+- rows are shared among threads; every reduction over blocks is made per row and then summed in
+  row order, so results do not depend on the number of threads.
 """
 
 from __future__ import annotations
 
 import math
+import types
 
 import numba as nb
 import numpy as np
@@ -27,142 +34,261 @@ from .rng import draw_pair
 
 SQRT2 = math.sqrt(2.0)
 
-# Indices into the snapshot planes (see engine.SNAPSHOT_FIELDS).
-N_SNAP_PLANES = 7
-
 # Layout of the small statistics arrays shared between calls of advance().
 I_PEAK_STEP, I_FULL_STEP, I_KIN_STEPS, I_N_EVER, I_N_SLIP, I_N_SKIPPED, I_NEXT_SNAP = range(7)
 F_MU_PEAK, F_MU_KIN_SUM, F_MU_LAST = range(3)
 
+_OPTS = dict(cache=True, error_model="numpy", nogil=True)
 
-@nb.njit(inline="always", cache=True)
-def _bond(dx, dy, bx, by, rest, k):
-    """Force on a block from one spring; (dx, dy) = u_j - u_i, (bx, by) the rest bond vector."""
-    rx = bx + dx
-    ry = by + dy
+
+@nb.njit(inline="always", **_OPTS)
+def _spring(dx, dy, cx, cy, rest, k):
+    """Force on block a from the spring to b; (dx, dy) = u_b - u_a, (cx, cy) the rest bond."""
+    rx = cx + dx
+    ry = cy + dy
     r = math.sqrt(rx * rx + ry * ry)
-    stretch = (2.0 * (bx * dx + by * dy) + dx * dx + dy * dy) / (r + rest)
-    s = k * stretch / r
+    s = k * (2.0 * (cx * dx + cy * dy) + dx * dx + dy * dy) / (r * (r + rest))
     return s * rx, s * ry
 
 
-@nb.njit(inline="always", cache=True)
-def elastic_force(px, py, i, j, nx, ny, l, kax, kdg):
-    """Sum of the 8 spring forces on block (i, j) for displacements (px, py)."""
-    ld = l * SQRT2
-    x0 = px[i, j]
-    y0 = py[i, j]
-    fx = 0.0
-    fy = 0.0
-    if i + 1 < nx:
-        ax, ay = _bond(px[i + 1, j] - x0, py[i + 1, j] - y0, l, 0.0, l, kax)
-        fx += ax
-        fy += ay
-        if j + 1 < ny:
-            ax, ay = _bond(px[i + 1, j + 1] - x0, py[i + 1, j + 1] - y0, l, l, ld, kdg)
-            fx += ax
-            fy += ay
-        if j > 0:
-            ax, ay = _bond(px[i + 1, j - 1] - x0, py[i + 1, j - 1] - y0, l, -l, ld, kdg)
-            fx += ax
-            fy += ay
-    if i > 0:
-        ax, ay = _bond(px[i - 1, j] - x0, py[i - 1, j] - y0, -l, 0.0, l, kax)
-        fx += ax
-        fy += ay
-        if j + 1 < ny:
-            ax, ay = _bond(px[i - 1, j + 1] - x0, py[i - 1, j + 1] - y0, -l, l, ld, kdg)
-            fx += ax
-            fy += ay
-        if j > 0:
-            ax, ay = _bond(px[i - 1, j - 1] - x0, py[i - 1, j - 1] - y0, -l, -l, ld, kdg)
-            fx += ax
-            fy += ay
-    if j + 1 < ny:
-        ax, ay = _bond(px[i, j + 1] - x0, py[i, j + 1] - y0, 0.0, l, l, kax)
-        fx += ax
-        fy += ay
-    if j > 0:
-        ax, ay = _bond(px[i, j - 1] - x0, py[i, j - 1] - y0, 0.0, -l, l, kax)
-        fx += ax
-        fy += ay
-    return fx, fy
-
-
-@nb.njit(inline="always", cache=True)
-def relative_damping_sum(qx, qy, i, j, nx, ny):
-    """sum_j (v_i - v_j) over the existing 8 neighbours of (i, j)."""
-    sx = 0.0
-    sy = 0.0
-    vx = qx[i, j]
-    vy = qy[i, j]
-    for di in (-1, 0, 1):
-        for dj in (-1, 0, 1):
-            if di == 0 and dj == 0:
-                continue
-            i2 = i + di
-            j2 = j + dj
-            if 0 <= i2 < nx and 0 <= j2 < ny:
-                sx += vx - qx[i2, j2]
-                sy += vy - qy[i2, j2]
-    return sx, sy
-
-
-@nb.njit(inline="always", cache=True)
+@nb.njit(inline="always", **_OPTS)
 def motor_force(fex, fey, ux, uy, t, Ks, Vx, Vy):
     """F_mot = F_el + K_s (V t - u). The one place this sum is formed, so that the event skip
     and the time step test thresholds with the same bits."""
     return fex + Ks * (Vx * t - ux), fey + Ks * (Vy * t - uy)
 
 
-@nb.njit(inline="always", cache=True)
-def _acceleration(px, py, qx, qy, i, j, t, nx, ny, l, kax, kdg, Ks, Vx, Vy, inv_m, gm,
-                  relative, contact, fric):
-    """Acceleration of a moving block at a stage; ``fric`` = mu_d F_n of the block."""
-    fex, fey = elastic_force(px, py, i, j, nx, ny, l, kax, kdg)
-    fmx, fmy = motor_force(fex, fey, px[i, j], py[i, j], t, Ks, Vx, Vy)
-    return _acceleration_from_motor(fmx, fmy, qx, qy, i, j, nx, ny, inv_m, gm, relative, contact, fric)
+# --------------------------------------------------------------------------------------------
+# Bond arrays. For displacements (px, py) and velocities (qx, qy) they hold the force on the
+# first block of each bond from the second:
+#   E[i+1, j]     bond (i, j) -> (i+1, j)      shape (nx+1, ny)
+#   N[i, j+1]     bond (i, j) -> (i, j+1)      shape (nx, ny+1)
+#   D[i+1, j+1]   bond (i, j) -> (i+1, j+1)    shape (nx+1, ny+1)
+#   A[i+1, j+1]   bond (i, j+1) -> (i+1, j)    shape (nx+1, ny+1)
+# The padding rows and columns stay zero, so the force on (i, j) is, with no branch,
+#   E[i+1,j] - E[i,j] + N[i,j+1] - N[i,j] + D[i+1,j+1] - D[i,j] + A[i+1,j] - A[i,j+1].
+# --------------------------------------------------------------------------------------------
+def _bonds(px, py, l, kax, kdg, Ex, Ey, Nx, Ny, Dx, Dy, Ax, Ay):
+    nx, ny = px.shape
+    ld = l * SQRT2
+    for i in nb.prange(nx):
+        for j in range(ny - 1):
+            Nx[i, j + 1], Ny[i, j + 1] = _spring(px[i, j + 1] - px[i, j], py[i, j + 1] - py[i, j],
+                                                 0.0, l, l, kax)
+        if i + 1 < nx:
+            for j in range(ny):
+                Ex[i + 1, j], Ey[i + 1, j] = _spring(px[i + 1, j] - px[i, j], py[i + 1, j] - py[i, j],
+                                                     l, 0.0, l, kax)
+            for j in range(ny - 1):
+                Dx[i + 1, j + 1], Dy[i + 1, j + 1] = _spring(px[i + 1, j + 1] - px[i, j],
+                                                             py[i + 1, j + 1] - py[i, j], l, l, ld, kdg)
+            for j in range(ny - 1):
+                Ax[i + 1, j + 1], Ay[i + 1, j + 1] = _spring(px[i + 1, j] - px[i, j + 1],
+                                                             py[i + 1, j] - py[i, j + 1], l, -l, ld, kdg)
 
 
-@nb.njit(inline="always", cache=True)
-def _acceleration_from_motor(fmx, fmy, qx, qy, i, j, nx, ny, inv_m, gm, relative, contact, fric):
+def _damping_bonds(qx, qy, gmr, Ex, Ey, Nx, Ny, Dx, Dy, Ax, Ay):
+    """Relative (generalised Maxwell) damping -m gamma (v_a - v_b) is a pair force too: these
+    bond arrays then hold gmr (v_b - v_a) for every bond, axial and diagonal alike."""
+    nx, ny = qx.shape
+    for i in nb.prange(nx):
+        for j in range(ny - 1):
+            Nx[i, j + 1] = gmr * (qx[i, j + 1] - qx[i, j])
+            Ny[i, j + 1] = gmr * (qy[i, j + 1] - qy[i, j])
+        if i + 1 < nx:
+            for j in range(ny):
+                Ex[i + 1, j] = gmr * (qx[i + 1, j] - qx[i, j])
+                Ey[i + 1, j] = gmr * (qy[i + 1, j] - qy[i, j])
+            for j in range(ny - 1):
+                Dx[i + 1, j + 1] = gmr * (qx[i + 1, j + 1] - qx[i, j])
+                Dy[i + 1, j + 1] = gmr * (qy[i + 1, j + 1] - qy[i, j])
+                Ax[i + 1, j + 1] = gmr * (qx[i + 1, j] - qx[i, j + 1])
+                Ay[i + 1, j + 1] = gmr * (qy[i + 1, j] - qy[i, j + 1])
+
+
+@nb.njit(inline="always", **_OPTS)
+def _pair_sum(B, i, j, k):
+    """Sum of the bond forces on block (i, j) from one component of the four bond arrays."""
+    Ex, Nx, Dx, Ax = B[k], B[k + 2], B[k + 4], B[k + 6]
+    return (Ex[i + 1, j] - Ex[i, j] + Nx[i, j + 1] - Nx[i, j]
+            + Dx[i + 1, j + 1] - Dx[i, j] + Ax[i + 1, j] - Ax[i, j + 1])
+
+
+def _elastic_forces(ux, uy, l, kax, kdg, fx, fy, B):
+    nx, ny = ux.shape
+    _bonds(ux, uy, l, kax, kdg, *B)
+    for i in nb.prange(nx):
+        for j in range(ny):
+            fx[i, j] = _pair_sum(B, i, j, 0)
+            fy[i, j] = _pair_sum(B, i, j, 1)
+
+
+def _accelerations(px, py, qx, qy, t, B, D, relative, Ks, Vx, Vy, gma, inv_m, fric, moving, ax, ay):
+    """Acceleration of every moving block at a stage (zero for the others); ``fric`` = mu_d F_n,
+    ``B`` the spring bond arrays, ``D`` the relative-damping ones (used when ``relative``).
+
+    Written without branches (selects only) so that the row loop vectorises.
+    """
+    nx, ny = px.shape
+    for i in nb.prange(nx):
+        for j in range(ny):
+            fx, fy = motor_force(_pair_sum(B, i, j, 0), _pair_sum(B, i, j, 1), px[i, j], py[i, j],
+                                 t, Ks, Vx, Vy)
+            if relative:
+                fx += _pair_sum(D, i, j, 0)
+                fy += _pair_sum(D, i, j, 1)
+            _accelerate(fx, fy, qx, qy, i, j, gma, inv_m, fric, moving, ax, ay)
+
+
+@nb.njit(inline="always", **_OPTS)
+def _accelerate(fx, fy, qx, qy, i, j, gma, inv_m, fric, moving, ax, ay):
+    """a = (F + F_fr + F_d) / m for a moving block, 0 for a stuck one; F holds every force but
+    friction and absolute damping."""
     vx = qx[i, j]
     vy = qy[i, j]
-    ax = fmx
-    ay = fmy
-    if contact:
-        speed = math.sqrt(vx * vx + vy * vy)
-        if speed > 0.0:
-            ax -= fric * vx / speed
-            ay -= fric * vy / speed
-        else:
-            fm = math.sqrt(fmx * fmx + fmy * fmy)
-            if fm > 0.0:
-                ax -= fric * fmx / fm
-                ay -= fric * fmy / fm
-    if relative:
-        sx, sy = relative_damping_sum(qx, qy, i, j, nx, ny)
-        ax -= gm * sx
-        ay -= gm * sy
-    else:
-        ax -= gm * vx
-        ay -= gm * vy
-    return ax * inv_m, ay * inv_m
+    sp = math.sqrt(vx * vx + vy * vy)
+    fm = math.sqrt(fx * fx + fy * fy)
+    moving_v = sp > 0.0
+    dx = vx if moving_v else fx
+    dy = vy if moving_v else fy
+    dn = sp if moving_v else fm
+    f = fric[i, j] / dn if dn > 0.0 else 0.0
+    a1 = (fx - f * dx - gma * vx) * inv_m
+    a2 = (fy - f * dy - gma * vy) * inv_m
+    m = moving[i, j] != 0
+    ax[i, j] = a1 if m else 0.0
+    ay[i, j] = a2 if m else 0.0
 
 
-def _elastic_forces(ux, uy, l, kax, kdg, fx, fy):
+def _rk_stage(q, a, u, v, du, dv, w, c, o, ov, moving):
+    """RK4 bookkeeping of one component: du += w k_u, dv += w k_v, next stage point
+    o = u + c k_u, ov = v + c k_v, with k_u = q (the stage velocity) and k_v = a."""
+    nx, ny = q.shape
+    for i in nb.prange(nx):
+        for j in range(ny):
+            kv = q[i, j] if moving[i, j] != 0 else 0.0
+            du[i, j] += w * kv
+            dv[i, j] += w * a[i, j]
+            o[i, j] = u[i, j] + c * kv
+            ov[i, j] = v[i, j] + c * a[i, j]
+
+
+def _rk_first(q, a, u, v, du, dv, c, o, ov, moving):
+    """Stage 1 of the bookkeeping: du = k1_u, dv = k1_v, o = u + c k1_u, ov = v + c k1_v."""
+    nx, ny = q.shape
+    for i in nb.prange(nx):
+        for j in range(ny):
+            kv = q[i, j] if moving[i, j] != 0 else 0.0
+            du[i, j] = kv
+            dv[i, j] = a[i, j]
+            o[i, j] = u[i, j] + c * kv
+            ov[i, j] = v[i, j] + c * a[i, j]
+
+
+def _step_start(ux, uy, vx, vy, t, B, Ks, Vx, Vy, contact, slipping, ever, thr, fric, fmx, fmy,
+                moving, row_f, row_i):
+    """F_mot at the step start, detachment of stuck blocks, and the per-row friction totals."""
     nx, ny = ux.shape
     for i in nb.prange(nx):
         for j in range(ny):
-            fx[i, j], fy[i, j] = elastic_force(ux, uy, i, j, nx, ny, l, kax, kdg)
+            fmx[i, j], fmy[i, j] = motor_force(_pair_sum(B, i, j, 0), _pair_sum(B, i, j, 1),
+                                               ux[i, j], uy[i, j], t, Ks, Vx, Vy)
+        sfx = 0.0
+        sfy = 0.0
+        ssx = 0.0
+        ssy = 0.0
+        nslip = 0
+        never = 0
+        for j in range(ny):
+            mx = fmx[i, j]
+            my = fmy[i, j]
+            ssx += Ks * (Vx * t - ux[i, j])
+            ssy += Ks * (Vy * t - uy[i, j])
+            if contact[i, j]:
+                if slipping[i, j] == 0 and mx * mx + my * my > thr[i, j] * thr[i, j]:
+                    slipping[i, j] = 1
+                    ever[i, j] = 1
+                never += ever[i, j]
+                if slipping[i, j]:
+                    nslip += 1
+                    moving[i, j] = 1
+                    sp = math.sqrt(vx[i, j] * vx[i, j] + vy[i, j] * vy[i, j])
+                    if sp > 0.0:
+                        sfx -= fric[i, j] * vx[i, j] / sp
+                        sfy -= fric[i, j] * vy[i, j] / sp
+                    else:
+                        fm = math.sqrt(mx * mx + my * my)
+                        if fm > 0.0:
+                            sfx -= fric[i, j] * mx / fm
+                            sfy -= fric[i, j] * my / fm
+                else:
+                    moving[i, j] = 0
+                    sfx -= mx
+                    sfy -= my
+            else:
+                moving[i, j] = 1
+        row_f[i, 0] = sfx
+        row_f[i, 1] = sfy
+        row_f[i, 2] = ssx
+        row_f[i, 3] = ssy
+        row_i[i, 0] = nslip
+        row_i[i, 1] = never
+
+
+def _accelerations_from_motor(fmx, fmy, qx, qy, gma, inv_m, fric, moving, ax, ay, D, relative):
+    """Stage-1 accelerations from the F_mot already computed at the step start, plus the relative
+    damping pair forces in ``D`` when ``relative``."""
+    nx, ny = fmx.shape
+    for i in nb.prange(nx):
+        for j in range(ny):
+            fx = fmx[i, j]
+            fy = fmy[i, j]
+            if relative:
+                fx += _pair_sum(D, i, j, 0)
+                fy += _pair_sum(D, i, j, 1)
+            _accelerate(fx, fy, qx, qy, i, j, gma, inv_m, fric, moving, ax, ay)
+
+
+def _finish(ux, uy, vx, vy, dux, duy, dvx, dvy, k4ux, k4uy, k4x, k4y, h6, contact, moving, slipping,
+            draws, mu_s, mu_d, fn, thr, fric, seed, redraw, ms_mean, ms_sd, md_mean, md_sd, row_i):
+    """Last RK4 stage: the new state, and the re-stick of blocks whose velocity turned back."""
+    nx, ny = ux.shape
+    for i in nb.prange(nx):
+        nslip = 0
+        for j in range(ny):
+            if moving[i, j] == 0:
+                continue
+            vox = vx[i, j]
+            voy = vy[i, j]
+            ux[i, j] += h6 * (dux[i, j] + k4ux[i, j])
+            uy[i, j] += h6 * (duy[i, j] + k4uy[i, j])
+            vnx = vox + h6 * (dvx[i, j] + k4x[i, j])
+            vny = voy + h6 * (dvy[i, j] + k4y[i, j])
+            if contact[i, j]:
+                # re-stick when the velocity turns by 90 degrees or more within the step;
+                # a block that has just detached (v_old = 0) is not tested
+                if (vox != 0.0 or voy != 0.0) and vnx * vox + vny * voy <= 0.0:
+                    vnx = 0.0
+                    vny = 0.0
+                    slipping[i, j] = 0
+                    if redraw:
+                        d = draws[i, j] + 1
+                        draws[i, j] = d
+                        s, dd = draw_pair(seed, i * ny + j, d, ms_mean, ms_sd, md_mean, md_sd)
+                        mu_s[i, j] = s
+                        mu_d[i, j] = dd
+                        thr[i, j] = s * fn[i, j]
+                        fric[i, j] = dd * fn[i, j]
+                else:
+                    nslip += 1
+            vx[i, j] = vnx
+            vy[i, j] = vny
+        row_i[i, 0] = nslip
 
 
 def _advance(
     # state (modified in place)
     ux, uy, vx, vy, slipping, ever, mu_s, mu_d, draws,
-    # work arrays
-    fmx, fmy, ax_, ay_, avx, avy, bx_, by_, bvx, bvy, dux, duy, dvx, dvy,
-    row_f, row_i,
     # constant per-block data
     contact, fn,
     # constants
@@ -183,9 +309,34 @@ def _advance(
     """
     nx, ny = ux.shape
     inv_m = 1.0 / mass
-    gm = gamma * mass
+    gma = 0.0 if relative else gamma * mass
+    gmr = gamma * mass if relative else 0.0
     h2 = 0.5 * h
     h6 = h / 6.0
+    # work arrays: allocated per call (a call covers many steps)
+    B = _bond_arrays(nx, ny)  # spring forces
+    D = _bond_arrays(nx, ny) if relative else _bond_arrays(0, 0)  # relative damping forces
+    fmx = np.empty((nx, ny))
+    fmy = np.empty((nx, ny))
+    kx = np.empty((nx, ny))
+    ky = np.empty((nx, ny))
+    dux = np.empty((nx, ny))
+    duy = np.empty((nx, ny))
+    dvx = np.empty((nx, ny))
+    dvy = np.empty((nx, ny))
+    pax = np.empty((nx, ny))
+    pay = np.empty((nx, ny))
+    qax = np.empty((nx, ny))
+    qay = np.empty((nx, ny))
+    pbx = np.empty((nx, ny))
+    pby = np.empty((nx, ny))
+    qbx = np.empty((nx, ny))
+    qby = np.empty((nx, ny))
+    moving = np.zeros((nx, ny), np.int8)
+    row_f = np.zeros((nx, 4))
+    row_i = np.zeros((nx, 2), np.int64)
+    thr = mu_s * fn
+    fric = mu_d * fn
     n = n0
     while n < n_stop:
         t = n * h
@@ -196,8 +347,8 @@ def _advance(
             if ks < snap_steps.shape[0] and snap_steps[ks] < n_next:
                 n_next = snap_steps[ks]
             if n_next > n:
-                n_cross = _first_crossing(ux, uy, mu_s, fn, contact, n, n_next, h, l, kax, kdg,
-                                          Ks, Vx, Vy, fmx, fmy, row_i)
+                _elastic_forces(ux, uy, l, kax, kdg, fmx, fmy, B)
+                n_cross = _first_crossing(ux, uy, thr, contact, n, n_next, h, Ks, Vx, Vy, fmx, fmy, row_i)
                 if n_cross > n:
                     _skipped_observables(ux, uy, fmx, fmy, n, n_cross, h, Ks, Vx, Vy, F_N, n_contact,
                                          sps, rec_mu, rec_ffx, rec_ffy, rec_slx, rec_sly, rec_slip,
@@ -205,72 +356,10 @@ def _advance(
                     istat[I_N_SKIPPED] += n_cross - n
                     n = n_cross
                     continue
-        # ---- pass 1: F_mot at the step start, detachment, friction totals, RK4 stage 1 ----
-        for i in nb.prange(nx):
-            sfx = 0.0
-            sfy = 0.0
-            ssx = 0.0
-            ssy = 0.0
-            nslip = 0
-            never = 0
-            for j in range(ny):
-                fex, fey = elastic_force(ux, uy, i, j, nx, ny, l, kax, kdg)
-                fsx = Ks * (Vx * t - ux[i, j])
-                fsy = Ks * (Vy * t - uy[i, j])
-                mx, my = motor_force(fex, fey, ux[i, j], uy[i, j], t, Ks, Vx, Vy)
-                fmx[i, j] = mx
-                fmy[i, j] = my
-                ssx += fsx
-                ssy += fsy
-                c = contact[i, j]
-                moving = True
-                if c:
-                    thr = mu_s[i, j] * fn[i, j]
-                    if slipping[i, j] == 0 and mx * mx + my * my > thr * thr:
-                        slipping[i, j] = 1
-                        ever[i, j] = 1
-                    if slipping[i, j]:
-                        nslip += 1
-                        fric = mu_d[i, j] * fn[i, j]
-                        sp = math.sqrt(vx[i, j] ** 2 + vy[i, j] ** 2)
-                        if sp > 0.0:
-                            sfx -= fric * vx[i, j] / sp
-                            sfy -= fric * vy[i, j] / sp
-                        else:
-                            fm = math.sqrt(mx * mx + my * my)
-                            if fm > 0.0:
-                                sfx -= fric * mx / fm
-                                sfy -= fric * my / fm
-                    else:
-                        sfx -= mx
-                        sfy -= my
-                        moving = False
-                    never += ever[i, j]
-                if moving:
-                    kax1, kay1 = _acceleration_from_motor(mx, my, vx, vy, i, j, nx, ny, inv_m, gm,
-                                                          relative, c, mu_d[i, j] * fn[i, j])
-                    kvx = vx[i, j]
-                    kvy = vy[i, j]
-                    dux[i, j] = kvx
-                    duy[i, j] = kvy
-                    dvx[i, j] = kax1
-                    dvy[i, j] = kay1
-                    ax_[i, j] = ux[i, j] + h2 * kvx
-                    ay_[i, j] = uy[i, j] + h2 * kvy
-                    avx[i, j] = vx[i, j] + h2 * kax1
-                    avy[i, j] = vy[i, j] + h2 * kay1
-                else:
-                    ax_[i, j] = ux[i, j]
-                    ay_[i, j] = uy[i, j]
-                    avx[i, j] = 0.0
-                    avy[i, j] = 0.0
-            row_f[i, 0] = sfx
-            row_f[i, 1] = sfy
-            row_f[i, 2] = ssx
-            row_f[i, 3] = ssy
-            row_i[i, 0] = nslip
-            row_i[i, 1] = never
-        # ---- observables at t (row sums in a fixed order) ----
+        # ---- step start: F_mot, detachment, friction totals ----
+        _bonds(ux, uy, l, kax, kdg, *B)
+        _step_start(ux, uy, vx, vy, t, B, Ks, Vx, Vy, contact, slipping, ever, thr, fric, fmx, fmy,
+                    moving, row_f, row_i)
         ffx = 0.0
         ffy = 0.0
         ssx = 0.0
@@ -316,73 +405,31 @@ def _advance(
             rec_sly[k] = -ssy
             rec_slip[k] = nslip / n_contact
             rec_ever[k] = never / n_contact
-        # ---- passes 2-4: the remaining RK4 stages over the moving blocks ----
+        # ---- RK4 over the moving blocks; stuck blocks stay where they are ----
+        if relative:
+            _damping_bonds(vx, vy, gmr, *D)
+        _accelerations_from_motor(fmx, fmy, vx, vy, gma, inv_m, fric, moving, kx, ky, D, relative)
+        _rk_first(vx, kx, ux, vx, dux, dvx, h2, pax, qax, moving)
+        _rk_first(vy, ky, uy, vy, duy, dvy, h2, pay, qay, moving)
         th = t + h2
-        for i in nb.prange(nx):
-            for j in range(ny):
-                if contact[i, j] and slipping[i, j] == 0:
-                    bx_[i, j] = ux[i, j]
-                    by_[i, j] = uy[i, j]
-                    bvx[i, j] = 0.0
-                    bvy[i, j] = 0.0
-                else:
-                    k2x, k2y = _acceleration(ax_, ay_, avx, avy, i, j, th, nx, ny, l, kax, kdg, Ks,
-                                             Vx, Vy, inv_m, gm, relative, contact[i, j],
-                                             mu_d[i, j] * fn[i, j])
-                    dux[i, j] += 2.0 * avx[i, j]
-                    duy[i, j] += 2.0 * avy[i, j]
-                    dvx[i, j] += 2.0 * k2x
-                    dvy[i, j] += 2.0 * k2y
-                    bx_[i, j] = ux[i, j] + h2 * avx[i, j]
-                    by_[i, j] = uy[i, j] + h2 * avy[i, j]
-                    bvx[i, j] = vx[i, j] + h2 * k2x
-                    bvy[i, j] = vy[i, j] + h2 * k2y
-        for i in nb.prange(nx):
-            for j in range(ny):
-                if not (contact[i, j] and slipping[i, j] == 0):
-                    k3x, k3y = _acceleration(bx_, by_, bvx, bvy, i, j, th, nx, ny, l, kax, kdg, Ks,
-                                             Vx, Vy, inv_m, gm, relative, contact[i, j],
-                                             mu_d[i, j] * fn[i, j])
-                    dux[i, j] += 2.0 * bvx[i, j]
-                    duy[i, j] += 2.0 * bvy[i, j]
-                    dvx[i, j] += 2.0 * k3x
-                    dvy[i, j] += 2.0 * k3y
-                    # stage 4 point goes into the A buffers (stuck blocks there still hold u, 0)
-                    ax_[i, j] = ux[i, j] + h * bvx[i, j]
-                    ay_[i, j] = uy[i, j] + h * bvy[i, j]
-                    avx[i, j] = vx[i, j] + h * k3x
-                    avy[i, j] = vy[i, j] + h * k3y
-        t1 = t + h
-        for i in nb.prange(nx):
-            nslip = 0
-            for j in range(ny):
-                c = contact[i, j]
-                if not (c and slipping[i, j] == 0):
-                    k4x, k4y = _acceleration(ax_, ay_, avx, avy, i, j, t1, nx, ny, l, kax, kdg, Ks,
-                                             Vx, Vy, inv_m, gm, relative, c, mu_d[i, j] * fn[i, j])
-                    vox = vx[i, j]
-                    voy = vy[i, j]
-                    ux[i, j] += h6 * (dux[i, j] + avx[i, j])
-                    uy[i, j] += h6 * (duy[i, j] + avy[i, j])
-                    vnx = vox + h6 * (dvx[i, j] + k4x)
-                    vny = voy + h6 * (dvy[i, j] + k4y)
-                    if c:
-                        # re-stick when the velocity turns by 90 degrees or more within the step;
-                        # a block that has just detached (v_old = 0) is not tested
-                        if (vox != 0.0 or voy != 0.0) and vnx * vox + vny * voy <= 0.0:
-                            vnx = 0.0
-                            vny = 0.0
-                            slipping[i, j] = 0
-                            if redraw:
-                                d = draws[i, j] + 1
-                                draws[i, j] = d
-                                mu_s[i, j], mu_d[i, j] = draw_pair(seed, i * ny + j, d, ms_mean,
-                                                                   ms_sd, md_mean, md_sd)
-                        else:
-                            nslip += 1
-                    vx[i, j] = vnx
-                    vy[i, j] = vny
-            row_i[i, 0] = nslip
+        _bonds(pax, pay, l, kax, kdg, *B)
+        if relative:
+            _damping_bonds(qax, qay, gmr, *D)
+        _accelerations(pax, pay, qax, qay, th, B, D, relative, Ks, Vx, Vy, gma, inv_m, fric, moving, kx, ky)
+        _rk_stage(qax, kx, ux, vx, dux, dvx, 2.0, h2, pbx, qbx, moving)
+        _rk_stage(qay, ky, uy, vy, duy, dvy, 2.0, h2, pby, qby, moving)
+        _bonds(pbx, pby, l, kax, kdg, *B)
+        if relative:
+            _damping_bonds(qbx, qby, gmr, *D)
+        _accelerations(pbx, pby, qbx, qby, th, B, D, relative, Ks, Vx, Vy, gma, inv_m, fric, moving, kx, ky)
+        _rk_stage(qbx, kx, ux, vx, dux, dvx, 2.0, h, pax, qax, moving)
+        _rk_stage(qby, ky, uy, vy, duy, dvy, 2.0, h, pay, qay, moving)
+        _bonds(pax, pay, l, kax, kdg, *B)
+        if relative:
+            _damping_bonds(qax, qay, gmr, *D)
+        _accelerations(pax, pay, qax, qay, t + h, B, D, relative, Ks, Vx, Vy, gma, inv_m, fric, moving, kx, ky)
+        _finish(ux, uy, vx, vy, dux, duy, dvx, dvy, qax, qay, kx, ky, h6, contact, moving, slipping,
+                draws, mu_s, mu_d, fn, thr, fric, seed, redraw, ms_mean, ms_sd, md_mean, md_sd, row_i)
         nslip = 0
         for i in range(nx):
             nslip += row_i[i, 0]
@@ -393,7 +440,7 @@ def _advance(
     return n
 
 
-def _snapshot_impl(snaps, slot, snap_time, t, ux, uy, vx, vy, fmx, fmy, slipping):
+def _snapshot(snaps, slot, snap_time, t, ux, uy, vx, vy, fmx, fmy, slipping):
     snap_time[slot] = t
     nx, ny = ux.shape
     for i in nb.prange(nx):
@@ -407,22 +454,25 @@ def _snapshot_impl(snaps, slot, snap_time, t, ux, uy, vx, vy, fmx, fmy, slipping
             snaps[slot, 6, i, j] = slipping[i, j]
 
 
-def _first_crossing_impl(ux, uy, mu_s, fn, contact, n, n_max, h, l, kax, kdg, Ks, Vx, Vy, fex, fey,
-                         row_i):
-    """First step in [n, n_max] at which a stuck block's |F_mot| exceeds mu_s F_n, all blocks
-    frozen. Stores the (frozen) elastic forces in fex, fey. Exact: the candidate step from the
-    quadratic |a + b t|^2 = thr^2 is checked with the same arithmetic as the time step."""
+def _first_crossing(ux, uy, thr, contact, n, n_max, h, Ks, Vx, Vy, fex, fey, row_i):
+    """First step in [n, n_max] at which a stuck block's |F_mot| exceeds mu_s F_n while every
+    block is frozen, given the frozen elastic forces (fex, fey). Exact: the step estimated from
+    the quadratic |a + b t|^2 = thr^2 is checked with the same arithmetic as the time step."""
     nx, ny = ux.shape
     for i in nb.prange(nx):
         best = n_max
         for j in range(ny):
-            ex, ey = elastic_force(ux, uy, i, j, nx, ny, l, kax, kdg)
-            fex[i, j] = ex
-            fey[i, j] = ey
             if not contact[i, j]:
                 continue
-            thr = mu_s[i, j] * fn[i, j]
-            # F_mot(t) = a + b t
+            ex = fex[i, j]
+            ey = fey[i, j]
+            th = thr[i, j]
+            mx, my = motor_force(ex, ey, ux[i, j], uy[i, j], n * h, Ks, Vx, Vy)
+            if mx * mx + my * my > th * th:
+                # already above its threshold (e.g. after a redraw): it detaches at step n
+                best = n
+                continue
+            # below it now; F_mot(t) = a + b t leaves the disc |F| <= thr at the larger root
             a_x = ex - Ks * ux[i, j]
             a_y = ey - Ks * uy[i, j]
             b_x = Ks * Vx
@@ -430,12 +480,12 @@ def _first_crossing_impl(ux, uy, mu_s, fn, contact, n, n_max, h, l, kax, kdg, Ks
             bb = b_x * b_x + b_y * b_y
             ab = a_x * b_x + a_y * b_y
             aa = a_x * a_x + a_y * a_y
-            disc = ab * ab - bb * (aa - thr * thr)
-            if bb == 0.0 or disc < 0.0:
+            # inside the disc the discriminant is >= 0; a negative value is rounding
+            disc = max(ab * ab - bb * (aa - th * th), 0.0)
+            if bb == 0.0:
                 k = n_max
             else:
-                tc = (-ab + math.sqrt(disc)) / bb
-                kf = tc / h - 2.0
+                kf = (-ab + math.sqrt(disc)) / bb / h - 2.0
                 if kf <= n:
                     k = n
                 elif kf >= n_max:
@@ -445,7 +495,7 @@ def _first_crossing_impl(ux, uy, mu_s, fn, contact, n, n_max, h, l, kax, kdg, Ks
             # walk forward with the exact test of the time step
             while k < best:
                 mx, my = motor_force(ex, ey, ux[i, j], uy[i, j], k * h, Ks, Vx, Vy)
-                if mx * mx + my * my > thr * thr:
+                if mx * mx + my * my > th * th:
                     break
                 k += 1
             if k < best:
@@ -517,31 +567,41 @@ def _skipped_observables(ux, uy, fex, fey, n0, n1, h, Ks, Vx, Vy, F_N, n_contact
                 snaps[0, 6, i, j] = 0.0
 
 
-def _build(parallel: bool):
-    suffix = "_parallel" if parallel else "_serial"
-    jit = nb.njit(parallel=parallel, cache=True, fastmath=False, nogil=True)
-    g = {
-        "_snapshot": jit(_variant(_snapshot_impl, {}, suffix)),
-        "_first_crossing": jit(_variant(_first_crossing_impl, {}, suffix)),
-        "_skipped_observables": nb.njit(cache=True, nogil=True)(_skipped_observables),
-    }
-    return {
-        "advance": jit(_variant(_advance, g, suffix)),
-        "elastic_forces": jit(_variant(_elastic_forces, {}, suffix)),
-    }
+# --------------------------------------------------------------------------------------------
+# Compilation: the same source gives a serial and a row-parallel set of kernels.
+# --------------------------------------------------------------------------------------------
+_HELPERS = ("_bonds", "_damping_bonds", "_elastic_forces", "_accelerations", "_rk_stage", "_rk_first", "_step_start",
+            "_accelerations_from_motor", "_finish", "_snapshot", "_first_crossing")
+
+
+@nb.njit(**_OPTS)
+def _bond_arrays(nx, ny):
+    """Zeroed bond arrays (E_x, E_y, N_x, N_y, D_x, D_y, A_x, A_y) for an nx x ny mesh."""
+    return (np.zeros((nx + 1, ny)), np.zeros((nx + 1, ny)), np.zeros((nx, ny + 1)), np.zeros((nx, ny + 1)),
+            np.zeros((nx + 1, ny + 1)), np.zeros((nx + 1, ny + 1)), np.zeros((nx + 1, ny + 1)),
+            np.zeros((nx + 1, ny + 1)))
 
 
 def _variant(func, extra_globals, suffix):
     """A copy of ``func`` that sees ``extra_globals`` and has its own name: the same source
     compiles once serial and once parallel, and the two never share a Numba cache entry."""
-    import types
-
     g = dict(func.__globals__)
     g.update(extra_globals)
     f = types.FunctionType(func.__code__, g, func.__name__ + suffix, func.__defaults__, func.__closure__)
     f.__qualname__ = func.__qualname__ + suffix
     f.__module__ = func.__module__
     return f
+
+
+def _build(parallel: bool) -> dict:
+    suffix = "_parallel" if parallel else "_serial"
+    jit = nb.njit(parallel=parallel, **_OPTS)
+    compiled: dict = {"_skipped_observables": nb.njit(**_OPTS)(_skipped_observables)}
+    # helpers that call other helpers are compiled after them
+    for name in _HELPERS:
+        compiled[name] = jit(_variant(globals()[name], compiled, suffix))
+    compiled["advance"] = jit(_variant(_advance, compiled, suffix))
+    return compiled
 
 
 _KERNELS: dict[bool, dict] = {}
@@ -560,5 +620,6 @@ def elastic_forces(ux: np.ndarray, uy: np.ndarray, l: float, K_int: float) -> tu
     uy = np.ascontiguousarray(uy, dtype=float)
     fx = np.empty_like(ux)
     fy = np.empty_like(uy)
-    kernels(False)["elastic_forces"](ux, uy, float(l), float(K_int), 0.5 * float(K_int), fx, fy)
+    kernels(False)["_elastic_forces"](ux, uy, float(l), float(K_int), 0.5 * float(K_int), fx, fy,
+                                      _bond_arrays(*ux.shape))
     return fx, fy

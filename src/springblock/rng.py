@@ -49,9 +49,13 @@ def standard_normal_pair(seed, block, draw):
 
 @nb.njit(inline="always", cache=True)
 def draw_pair(seed, block, draw, mu_s_mean, mu_s_sd, mu_d_mean, mu_d_sd):
-    """(mu_s, mu_d) of draw ``draw`` of block ``block``, Gaussian and clipped at 0 (compiled)."""
+    """(mu_s, mu_d) of draw ``draw`` of block ``block`` (compiled): Gaussian, clipped at 0, and
+    mu_d clipped at mu_s, since a kinetic friction above the static threshold would push a block
+    that has just detached backwards (at the paper's 1.0(1), 0.50(5) this happens once in 2.6e5
+    draws)."""
     z1, z2 = standard_normal_pair(seed, block, draw)
-    return max(0.0, mu_s_mean + mu_s_sd * z1), max(0.0, mu_d_mean + mu_d_sd * z2)
+    mu_s = max(0.0, mu_s_mean + mu_s_sd * z1)
+    return mu_s, min(mu_s, max(0.0, mu_d_mean + mu_d_sd * z2))
 
 
 @nb.njit(cache=True)

@@ -1,0 +1,128 @@
+"""The ``springblock surface`` command: look at a contact pattern before simulating it.
+
+``springblock surface show SPEC [--n N | --nx NX --ny NY] [--out FILE.png] [--export MASK]``
+builds the mask of SPEC (a pattern string as read by :func:`springblock.surface.parse_spec`, or
+a TOML configuration whose ``[surface]`` and ``[mesh]`` tables are used), prints its contact
+fraction and writes a picture of it: contact dark, x horizontal, y up, axes in blocks.
+
+The main CLI calls :func:`add_parser` on its subparsers and :func:`run` with the parsed arguments;
+errors are raised as :class:`~springblock.errors.ConfigError`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+from pathlib import Path
+
+import numpy as np
+
+from . import surface
+from .errors import ConfigError
+
+DEFAULT_N = 120  # the paper's mesh for the pattern studies
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the ``surface`` command (with its ``show`` subcommand) to an argparse subparsers object."""
+    p = subparsers.add_parser(
+        "surface", help="inspect contact patterns",
+        description="Inspect contact patterns (contact masks) before simulating them.")
+    sub = p.add_subparsers(dest="surface_command", metavar="SUBCOMMAND")
+    sub.required = True
+    show = sub.add_parser(
+        "show", help="picture a pattern and print its contact fraction",
+        description="Build the contact mask of SPEC, print its contact fraction and write a picture "
+                    "(contact dark, x horizontal, y up, axes in blocks).",
+        epilog="SPEC examples: smooth, transversal_grooves:n=4, longitudinal_grooves:4, "
+               "square_cavities:n=10, square_pillars:n_g=4,n_p=2, s6_10_4, tread:20,4,10, "
+               "rectangular_pillars:8,2,4,4, mask:file=m.png,threshold=0.4, m.npy, run.toml "
+               "(its [surface] and [mesh] tables).")
+    show.add_argument("spec", metavar="SPEC", help="pattern string, mask file or TOML configuration")
+    show.add_argument("--n", type=int, default=None, help=f"blocks along x and y (default {DEFAULT_N})")
+    show.add_argument("--nx", type=int, default=None, help="blocks along x (default N)")
+    show.add_argument("--ny", type=int, default=None, help="blocks along y (default N)")
+    show.add_argument("--out", metavar="FILE.png", default=None,
+                      help="picture to write (default: surface_<pattern>.png in the working directory)")
+    show.add_argument("--export", metavar="MASK", default=None,
+                      help="also write the bare mask as .npy or a lossless image of nx x ny pixels, "
+                           "readable back with mask:file=MASK")
+    show.set_defaults(func=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``surface show``; return the exit status (0)."""
+    if getattr(args, "surface_command", "show") != "show":
+        raise ConfigError("surface", f"unknown subcommand {args.surface_command!r}; allowed: show")
+    spec, nx, ny, base_dir = _resolve(args)
+    contact = surface.from_spec(spec, nx, ny, base_dir=base_dir)
+    label = surface.describe(spec)
+    n_contact = int(np.count_nonzero(contact))
+    fraction = surface.contact_fraction(contact)
+    out = Path(args.out) if args.out else Path(f"surface_{_slug(label)}.png")
+    save_figure(contact, out, title=f"{label}, {nx} x {ny}\ncontact fraction {fraction:.4f}")
+    print(f"{label} on {nx} x {ny} blocks: contact fraction {fraction:.6f} ({n_contact} of {contact.size} blocks)")
+    print(f"wrote {out}")
+    if args.export:
+        path = surface.write_mask(contact, args.export)
+        print(f"wrote {path}")
+    return 0
+
+
+def _resolve(args) -> tuple[object, int, int, Path | None]:
+    """The spec, mesh size and base directory for relative mask files, from the arguments."""
+    if args.n is not None and (args.nx is not None or args.ny is not None):
+        raise ConfigError("--n", "give either --n or --nx/--ny, not both")
+    spec: object = args.spec
+    base_dir = None
+    nx = ny = None
+    if args.spec.strip().lower().endswith(".toml"):
+        from .params import Parameters, read_toml
+
+        config = read_toml(args.spec)
+        spec = config.get("surface")
+        base_dir = Path(args.spec).parent
+        params = Parameters.from_mapping(config)
+        nx, ny = params.nx, params.ny
+    n = DEFAULT_N if args.n is None else args.n
+    if args.n is not None or nx is None:
+        nx = ny = n
+    nx = nx if args.nx is None else args.nx
+    ny = ny if args.ny is None else args.ny
+    for key, v in (("--n" if args.n is not None else "--nx", nx), ("--n" if args.n is not None else "--ny", ny)):
+        if v < 1:
+            raise ConfigError(key, f"must be an integer >= 1, got {v}")
+    if nx * ny > 10**8:
+        raise ConfigError("--n", f"at most 1e8 blocks, got {nx} x {ny}")
+    return spec, nx, ny, base_dir
+
+
+def _slug(label: str) -> str:
+    return re.sub(r"[^A-Za-z0-9]+", "_", label.split(" (")[0]).strip("_").lower() or "surface"
+
+
+def save_figure(contact: np.ndarray, path: str | Path, title: str | None = None) -> Path:
+    """Write a picture of a mask: contact dark, x horizontal, y up, axes in blocks (matplotlib Agg)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    contact = np.asarray(contact, dtype=bool)
+    nx, ny = contact.shape
+    path = Path(path)
+    fig = Figure(figsize=(5.5, 5.5 * min(2.0, max(0.5, ny / nx)) + 0.6), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    ax.imshow(contact.T.astype(np.uint8), origin="lower", cmap="gray_r", vmin=0, vmax=1,
+              interpolation="nearest", extent=(-0.5, nx - 0.5, -0.5, ny - 0.5))
+    ax.set_xlabel("x (blocks, i)")
+    ax.set_ylabel("y (blocks, j)")
+    if title:
+        ax.set_title(title, fontsize=10)
+    try:
+        fig.savefig(path, dpi=120)
+    except ValueError as exc:  # unsupported format
+        raise ConfigError("--out", f"{path}: {exc}") from None
+    except OSError as exc:
+        raise ConfigError("--out", f"cannot write {path} ({exc.strerror or exc})") from None
+    return path
