@@ -19,6 +19,7 @@ import numba
 import numpy as np
 
 from . import kernels as K
+from .errors import ConfigError
 from .params import Parameters
 from .rng import draw_pairs
 from .surface import check_mask
@@ -133,6 +134,9 @@ class Run:
         if parallel is None:
             parallel = contact.size >= PARALLEL_MIN_BLOCKS
         if threads is not None:
+            top = numba.config.NUMBA_NUM_THREADS
+            if isinstance(threads, bool) or not isinstance(threads, int) or not 1 <= threads <= top:
+                raise ConfigError("threads", f"must be an integer in [1, {top}], got {threads!r}")
             numba.set_num_threads(threads)
         self.parallel = bool(parallel)
         self._advance = K.kernels(self.parallel)["advance"]

@@ -32,6 +32,8 @@ from .errors import ConfigError
 from .units import to_si
 
 DAMPING_MODES = ("absolute", "relative")
+STIFFNESS_MODES = ("paper", "exact")
+CHOICES = {"damping_mode": DAMPING_MODES, "stiffness": STIFFNESS_MODES}
 
 
 @dataclass(frozen=True)
@@ -50,6 +52,7 @@ SPECS: dict[str, _Spec] = {
     "ny": _Spec("mesh", "", "int", "number of blocks along y"),
     "spacing": _Spec("mesh", "m", "quantity", "block spacing l = l_x = l_y"),
     "thickness": _Spec("mesh", "m", "optional_quantity", "layer thickness l_z (default: l)"),
+    "stiffness": _Spec("mesh", "", "choice", "'paper' (K_int = 3/8 E l_z) or 'exact' (K_int = 3/4 E l_z: mesh modulus E)"),
     "pressure": _Spec("load", "Pa", "quantity", "normal pressure P"),
     "slider_velocity": _Spec("load", "m/s", "quantity", "slider speed v"),
     "sliding_angle": _Spec("load", "deg", "quantity", "sliding direction theta from the x axis"),
@@ -94,6 +97,11 @@ class Parameters:
         Block spacing l = l_x = l_y [m]. Default 1e-3 cm.
     thickness : float or None
         Layer thickness l_z [m]; None means l_z = l (the paper's choice).
+    stiffness : str
+        ``"paper"`` (default): K_int = 3/8 E l_z, the paper's formula, with which the mesh is an
+        isotropic sheet of Poisson ratio 1/3 but Young's modulus 4/3 K_int / l_z = E/2;
+        ``"exact"``: K_int = 3/4 E l_z, so that the mesh's Young's modulus is E. The shear
+        springs are K_s = 3/8 E l^2 / l_z in both (paper section 2, from G = 3/8 E).
     pressure : float
         Normal pressure P [Pa]. Default 0.05 MPa.
     slider_velocity : float
@@ -133,6 +141,7 @@ class Parameters:
     ny: int = 120
     spacing: float = 1e-5
     thickness: float | None = None
+    stiffness: str = "paper"
     pressure: float = 0.05e6
     slider_velocity: float = 5e-4
     sliding_angle: float = 0.0
@@ -163,13 +172,26 @@ class Parameters:
 
     @property
     def K_int(self) -> float:
-        """Stiffness of the axial springs [N/m]: K_int = 3/8 E l_z (diagonal springs: K_int/2)."""
-        return 3.0 / 8.0 * self.youngs_modulus * self.lz
+        """Stiffness of the axial springs [N/m] (diagonal springs: K_int/2): 3/8 E l_z as in the
+        paper, or 3/4 E l_z with ``stiffness = "exact"``."""
+        factor = 3.0 / 8.0 if self.stiffness == "paper" else 3.0 / 4.0
+        return factor * self.youngs_modulus * self.lz
 
     @property
     def K_s(self) -> float:
-        """Stiffness of the shear spring of each block to the slider [N/m]: K_int l^2 / l_z^2."""
-        return self.K_int * self.spacing**2 / self.lz**2
+        """Stiffness of the shear spring of each block to the slider [N/m]: G l^2 / l_z with
+        G = 3/8 E, i.e. the paper's K_int l^2 / l_z^2."""
+        return 3.0 / 8.0 * self.youngs_modulus * self.spacing**2 / self.lz
+
+    @property
+    def mesh_youngs_modulus(self) -> float:
+        """In-plane Young's modulus [Pa] of the spring mesh, 4/3 K_int / l_z (plane stress)."""
+        return 4.0 / 3.0 * self.K_int / self.lz
+
+    @property
+    def mesh_shear_modulus(self) -> float:
+        """In-plane shear modulus [Pa] of the spring mesh, K_int / (2 l_z)."""
+        return 0.5 * self.K_int / self.lz
 
     @property
     def mass(self) -> float:
@@ -380,8 +402,8 @@ def _read_value(key: str, value: Any) -> Any:
     if spec.kind == "bool":
         return _read_bool(key, value)
     if spec.kind == "choice":
-        if value not in DAMPING_MODES:
-            raise ConfigError(key, f"must be one of {', '.join(DAMPING_MODES)}, got {value!r}")
+        if value not in CHOICES[key]:
+            raise ConfigError(key, f"must be one of {', '.join(CHOICES[key])}, got {value!r}")
         return value
     if spec.kind == "times":
         if isinstance(value, (str, int, float)) and not isinstance(value, bool):
@@ -433,8 +455,8 @@ def _validate(p: Parameters) -> None:
         _check(getattr(p, key) >= 0, key, f"must be >= 0, got {getattr(p, key)}")
     _check(p.mu_s_mean > 0, "mu_s_mean", f"must be > 0, got {p.mu_s_mean}")
     _check(p.damping >= 0, "damping", f"must be >= 0 1/s, got {p.damping}")
-    _check(p.damping_mode in DAMPING_MODES, "damping_mode",
-           f"must be one of {', '.join(DAMPING_MODES)}, got {p.damping_mode!r}")
+    for key, allowed in CHOICES.items():
+        _check(getattr(p, key) in allowed, key, f"must be one of {', '.join(allowed)}, got {getattr(p, key)!r}")
     _check(p.seed >= 0, "seed", f"must be an integer >= 0, got {p.seed}")
     _check(p.seed < 2**63, "seed", f"must be < 2^63, got {p.seed}")
     for t in p.snapshot_times:
