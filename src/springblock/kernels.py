@@ -8,7 +8,8 @@ in metres, velocities in m/s, forces in newtons. The physics is that of ``docs/m
   (2 c.du + du.du) / (r_ab + |c|) to avoid cancellation;
 - shear spring F_s = K_s (V t - u);
 - stuck contact block: held fixed, F_fr = -F_mot; slipping contact block:
-  F_fr = -mu_d F_n v/|v| (direction of F_mot while v = 0); non-contact block: no friction;
+  F_fr = -mu_d F_n v/|v| with v the stage velocity (the step-start velocity once the stage one
+  has turned by 90 degrees or more; F_mot while v = 0); non-contact block: no friction;
 - damping -gamma m v (absolute) or -gamma m sum_j (v_i - v_j) (relative, a pair force);
 - fixed-step RK4 over the blocks that move, stick/slip updated between steps.
 
@@ -123,7 +124,8 @@ def _elastic_forces(ux, uy, l, kax, kdg, fx, fy, B):
             fy[i, j] = _pair_sum(B, i, j, 1)
 
 
-def _accelerations(px, py, qx, qy, t, B, D, relative, Ks, Vx, Vy, gma, inv_m, fric, moving, ax, ay):
+def _accelerations(px, py, qx, qy, wx, wy, t, B, D, relative, Ks, Vx, Vy, gma, inv_m, fric, moving,
+                   ax, ay):
     """Acceleration of every moving block at a stage (zero for the others); ``fric`` = mu_d F_n,
     ``B`` the spring bond arrays, ``D`` the relative-damping ones (used when ``relative``).
 
@@ -137,21 +139,33 @@ def _accelerations(px, py, qx, qy, t, B, D, relative, Ks, Vx, Vy, gma, inv_m, fr
             if relative:
                 fx += _pair_sum(D, i, j, 0)
                 fy += _pair_sum(D, i, j, 1)
-            _accelerate(fx, fy, qx, qy, i, j, gma, inv_m, fric, moving, ax, ay)
+            _accelerate(fx, fy, qx, qy, wx, wy, i, j, gma, inv_m, fric, moving, ax, ay)
 
 
 @nb.njit(inline="always", **_OPTS)
-def _accelerate(fx, fy, qx, qy, i, j, gma, inv_m, fric, moving, ax, ay):
+def _accelerate(fx, fy, qx, qy, wx, wy, i, j, gma, inv_m, fric, moving, ax, ay):
     """a = (F + F_fr + F_d) / m for a moving block, 0 for a stuck one; F holds every force but
-    friction and absolute damping."""
+    friction and absolute damping, (qx, qy) are the stage velocities, (wx, wy) those at the step
+    start.
+
+    Kinetic friction opposes the stage velocity; where that velocity has turned by 90 degrees or
+    more from the step-start one (the block is stopping within this step) it keeps opposing the
+    step-start velocity, otherwise the late stages of the step in which the block stops would see
+    the reversed velocity, flip the friction and carry the block past its stop. At the instant of
+    detachment (no velocity yet) it opposes F_mot.
+    """
     vx = qx[i, j]
     vy = qy[i, j]
+    v0x = wx[i, j]
+    v0y = wy[i, j]
     sp = math.sqrt(vx * vx + vy * vy)
+    sp0 = math.sqrt(v0x * v0x + v0y * v0y)
     fm = math.sqrt(fx * fx + fy * fy)
+    turned = sp0 > 0.0 and vx * v0x + vy * v0y <= 0.0
     moving_v = sp > 0.0
-    dx = vx if moving_v else fx
-    dy = vy if moving_v else fy
-    dn = sp if moving_v else fm
+    dx = v0x if turned else (vx if moving_v else fx)
+    dy = v0y if turned else (vy if moving_v else fy)
+    dn = sp0 if turned else (sp if moving_v else fm)
     f = fric[i, j] / dn if dn > 0.0 else 0.0
     a1 = (fx - f * dx - gma * vx) * inv_m
     a2 = (fy - f * dy - gma * vy) * inv_m
@@ -246,7 +260,7 @@ def _accelerations_from_motor(fmx, fmy, qx, qy, gma, inv_m, fric, moving, ax, ay
             if relative:
                 fx += _pair_sum(D, i, j, 0)
                 fy += _pair_sum(D, i, j, 1)
-            _accelerate(fx, fy, qx, qy, i, j, gma, inv_m, fric, moving, ax, ay)
+            _accelerate(fx, fy, qx, qy, qx, qy, i, j, gma, inv_m, fric, moving, ax, ay)
 
 
 def _finish(ux, uy, vx, vy, dux, duy, dvx, dvy, k4ux, k4uy, k4x, k4y, h6, contact, moving, slipping,
@@ -415,19 +429,19 @@ def _advance(
         _bonds(pax, pay, l, kax, kdg, *B)
         if relative:
             _damping_bonds(qax, qay, gmr, *D)
-        _accelerations(pax, pay, qax, qay, th, B, D, relative, Ks, Vx, Vy, gma, inv_m, fric, moving, kx, ky)
+        _accelerations(pax, pay, qax, qay, vx, vy, th, B, D, relative, Ks, Vx, Vy, gma, inv_m, fric, moving, kx, ky)
         _rk_stage(qax, kx, ux, vx, dux, dvx, 2.0, h2, pbx, qbx, moving)
         _rk_stage(qay, ky, uy, vy, duy, dvy, 2.0, h2, pby, qby, moving)
         _bonds(pbx, pby, l, kax, kdg, *B)
         if relative:
             _damping_bonds(qbx, qby, gmr, *D)
-        _accelerations(pbx, pby, qbx, qby, th, B, D, relative, Ks, Vx, Vy, gma, inv_m, fric, moving, kx, ky)
+        _accelerations(pbx, pby, qbx, qby, vx, vy, th, B, D, relative, Ks, Vx, Vy, gma, inv_m, fric, moving, kx, ky)
         _rk_stage(qbx, kx, ux, vx, dux, dvx, 2.0, h, pax, qax, moving)
         _rk_stage(qby, ky, uy, vy, duy, dvy, 2.0, h, pay, qay, moving)
         _bonds(pax, pay, l, kax, kdg, *B)
         if relative:
             _damping_bonds(qax, qay, gmr, *D)
-        _accelerations(pax, pay, qax, qay, t + h, B, D, relative, Ks, Vx, Vy, gma, inv_m, fric, moving, kx, ky)
+        _accelerations(pax, pay, qax, qay, vx, vy, t + h, B, D, relative, Ks, Vx, Vy, gma, inv_m, fric, moving, kx, ky)
         _finish(ux, uy, vx, vy, dux, duy, dvx, dvy, qax, qay, kx, ky, h6, contact, moving, slipping,
                 draws, mu_s, mu_d, fn, thr, fric, seed, redraw, ms_mean, ms_sd, md_mean, md_sd, row_i)
         nslip = 0
