@@ -177,21 +177,97 @@ class Run:
             self.n_end = min(self.n_max, int(self.istat[K.I_FULL_STEP]) + self.kinetic_steps)
         return st.step
 
-    def run(self, progress: bool = False):
-        """Advance to the end of the run and return its :class:`~springblock.result.Result`."""
+    def run(self, progress: bool = False, checkpoint_every: float | None = None,
+            checkpoint_path=None):
+        """Advance to the end of the run and return its :class:`~springblock.result.Result`.
+
+        With ``checkpoint_every`` [s of wall time] and ``checkpoint_path``, the whole run is saved
+        (atomically) that often, so that :meth:`from_checkpoint` can resume it bit for bit.
+        """
         h = self.params.time_step
         # Chunks of about 2e7 block-steps keep the progress bar alive at no measurable cost.
         chunk = max(64, int(2e7 // self.contact.size))
         bar = _progress_bar(self.n_end * h, progress)
+        last = _time.perf_counter()
         while not self.done:
             self.advance(self.state.step + chunk)
             if bar is not None:
                 bar.total = self.n_end * h
                 bar.n = self.state.step * h
                 bar.refresh()
+            if checkpoint_every is not None and _time.perf_counter() - last >= checkpoint_every:
+                self.save_checkpoint(checkpoint_path)
+                last = _time.perf_counter()
         if bar is not None:
             bar.close()
         return self.result()
+
+    # ----- checkpoint and restart -----
+    _CHECKPOINT_ARRAYS = ("snaps", "snap_time", "istat", "fstat")
+    _STATE_ARRAYS = ("ux", "uy", "vx", "vy", "slipping", "ever", "mu_s", "mu_d", "draws")
+
+    def checkpoint(self) -> dict:
+        """Everything needed to continue this run bit for bit, as a dict of NumPy arrays: the
+        state (positions, velocities, stick states, coefficients, random-generator counters),
+        the time step reached, the recorded series, snapshots and running statistics."""
+        out = {f"state_{k}": getattr(self.state, k) for k in self._STATE_ARRAYS}
+        out.update({f"rec_{k}": v for k, v in self.rec.items()})
+        out.update({k: getattr(self, k) for k in self._CHECKPOINT_ARRAYS})
+        out["step"] = np.int64(self.state.step)
+        out["n_end"] = np.int64(self.n_end)
+        out["wall_time"] = np.float64(self.wall_time)
+        out["contact"] = self.contact
+        return out
+
+    def save_checkpoint(self, path) -> None:
+        """Write :meth:`checkpoint` and the parameters to ``path`` (.npz) atomically."""
+        import json
+        import os
+        import tempfile
+        from pathlib import Path
+
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        data = self.checkpoint()
+        data["params_json"] = np.array(json.dumps(self.params.to_attrs()))
+        fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                np.savez(fh, **data)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.remove(tmp)
+            raise
+
+    @classmethod
+    def from_checkpoint(cls, path, **kwargs) -> "Run":
+        """Resume a run saved by :meth:`save_checkpoint`; ``kwargs`` as for the constructor
+        (``parallel``, ``threads``, ``event_skip``: none of them changes the results)."""
+        import json
+
+        from .errors import SpringblockError
+
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                data = {k: z[k] for k in z.files}
+        except FileNotFoundError:
+            raise SpringblockError(f"{path}: no such checkpoint") from None
+        except Exception as exc:  # a truncated or foreign file
+            raise SpringblockError(f"{path}: not a readable checkpoint ({exc})") from None
+        params = Parameters.from_attrs(json.loads(str(data["params_json"])))
+        contact = data["contact"].astype(bool)
+        state = State(int(data["step"]), *(data[f"state_{k}"].copy() for k in cls._STATE_ARRAYS))
+        run = cls(params, contact, state=state, allow_no_contact=not contact.any(), **kwargs)
+        for k in run.rec:
+            run.rec[k] = data[f"rec_{k}"].copy()
+        for k in cls._CHECKPOINT_ARRAYS:
+            setattr(run, k, data[k].copy())
+        run.n_end = int(data["n_end"])
+        run.wall_time = float(data["wall_time"])
+        return run
 
     def result(self):
         """The :class:`~springblock.result.Result` of the steps run so far."""
