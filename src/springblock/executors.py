@@ -1,0 +1,159 @@
+"""Where tasks run: in this process, in a local process pool, or on a Dask cluster.
+
+Every executor has one method, ``imap(fn, items)``, that yields ``(index, outcome)`` pairs as
+tasks finish, in any order; ``outcome`` is the return value of ``fn(item)`` or the exception it
+raised (a task that fails never stops the others). The same calling code serves all three, so a
+sweep or an ensemble is written once.
+
+Each worker process runs its simulations on one thread: with as many workers as cores, running
+realisations side by side is the most efficient use of a machine (no synchronisation at all).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterable, Iterator
+from typing import Any
+
+
+def _single_thread_worker() -> None:
+    # Set before Numba starts its thread pool in this worker.
+    os.environ["NUMBA_NUM_THREADS"] = "1"
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+
+class SerialExecutor:
+    """Runs the tasks one after the other in this process (debugging, tiny jobs)."""
+
+    workers = 1
+
+    def imap(self, fn: Callable, items: Iterable) -> Iterator[tuple[int, Any]]:
+        for i, item in enumerate(items):
+            try:
+                yield i, fn(item)
+            except Exception as exc:  # reported to the caller, who decides
+                yield i, exc
+
+    def close(self) -> None:
+        pass
+
+
+class LocalExecutor:
+    """A pool of worker processes on this machine (default: one per core).
+
+    Workers are started with ``spawn`` (a fork of a process whose Numba threads are running can
+    deadlock). A worker that dies (killed, out of memory) costs only the tasks in flight: the
+    pool is restarted and they are run again, up to ``retries`` times, after which they are
+    reported as :class:`WorkerLost`.
+    """
+
+    def __init__(self, workers: int | None = None, retries: int = 2):
+        self.workers = workers or os.cpu_count() or 1
+        self.retries = retries
+        self._pool = None
+
+    def _new_pool(self):
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        return ProcessPoolExecutor(max_workers=self.workers, mp_context=mp.get_context("spawn"),
+                                   initializer=_single_thread_worker)
+
+    def imap(self, fn: Callable, items: Iterable) -> Iterator[tuple[int, Any]]:
+        from concurrent.futures import FIRST_COMPLETED, wait
+        from concurrent.futures.process import BrokenProcessPool
+
+        pending = [(i, item, 0) for i, item in enumerate(items)]
+        while pending:
+            if self._pool is None:
+                self._pool = self._new_pool()
+            futures = {self._pool.submit(fn, item): (i, item, tries) for i, item, tries in pending}
+            pending = []
+            not_done = set(futures)
+            while not_done:
+                done, not_done = wait(not_done, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    i, item, tries = futures[fut]
+                    try:
+                        result = fut.result()
+                    except BrokenProcessPool:
+                        # A worker died: every task in flight is lost with the pool. Which one
+                        # killed it cannot be told, so all are retried on a new pool.
+                        if tries < self.retries:
+                            pending.append((i, item, tries + 1))
+                        else:
+                            yield i, WorkerLost(f"task {i}: its worker died {tries + 1} times")
+                        continue
+                    except Exception as exc:
+                        yield i, exc
+                        continue
+                    yield i, result
+            if pending:
+                self._pool.shutdown(wait=False, cancel_futures=True)
+                self._pool = None
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+
+class DaskExecutor:
+    """Tasks on a Dask distributed cluster: an existing scheduler (``address``) or a local
+    cluster of ``n_workers`` single-threaded worker processes. Dask retries a task whose worker
+    died on another worker (``retries``)."""
+
+    def __init__(self, address: str | None = None, n_workers: int | None = None, retries: int = 2):
+        try:
+            from dask.distributed import Client, LocalCluster
+        except ImportError:  # pragma: no cover - depends on the installation
+            from .errors import ConfigError
+
+            raise ConfigError("scheduler", "Dask is not installed: pip install 'springblock[dask]'") from None
+        self.retries = retries
+        if address:
+            self._cluster = None
+            self._client = Client(address)
+        else:
+            self._cluster = LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1,
+                                         processes=True, dashboard_address=None,
+                                         env={"NUMBA_NUM_THREADS": "1"})
+            self._client = Client(self._cluster)
+        self.workers = len(self._client.scheduler_info().get("workers", {})) or (n_workers or 1)
+
+    def imap(self, fn: Callable, items: Iterable) -> Iterator[tuple[int, Any]]:
+        from dask.distributed import as_completed
+
+        items = list(items)
+        futures = [self._client.submit(fn, item, key=f"springblock-{i}-{id(items)}", pure=False,
+                                       retries=self.retries) for i, item in enumerate(items)]
+        index = {f.key: i for i, f in enumerate(futures)}
+        for fut in as_completed(futures):
+            i = index[fut.key]
+            try:
+                yield i, fut.result()
+            except Exception as exc:
+                yield i, exc
+
+    def close(self) -> None:
+        self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+class WorkerLost(RuntimeError):
+    """The process running a task died before returning (killed, out of memory)."""
+
+
+def make_executor(kind: str = "local", *, workers: int | None = None, scheduler: str | None = None):
+    """``"serial"``, ``"local"`` (process pool) or ``"dask"`` (``scheduler`` address, or a local
+    cluster of ``workers`` processes)."""
+    if scheduler or kind == "dask":
+        return DaskExecutor(address=scheduler, n_workers=workers)
+    if kind == "serial" or workers == 1:
+        return SerialExecutor()
+    if kind == "local":
+        return LocalExecutor(workers)
+    from .errors import ConfigError
+
+    raise ConfigError("executor", f"must be one of serial, local, dask, got {kind!r}")

@@ -1,0 +1,106 @@
+"""A run as a task: a fully resolved configuration that any executor can run anywhere.
+
+A :class:`RunSpec` is plain, picklable data (parameters and a canonical surface spec); its
+:meth:`~RunSpec.key` is a hash of the fully resolved configuration, the identity of a run in a
+store or a sweep; :func:`execute` turns it into a :class:`~springblock.result.Result`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import surface as _surface
+from .params import SPECS, Parameters
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run: parameters (SI) and the surface, as a canonical ``[surface]`` table.
+
+    ``surface`` accepts anything :func:`springblock.surface.canonical` does (a pattern string such
+    as ``"square_pillars:n=4"`` or a table) and is stored in canonical form, so that two specs
+    of the same run have the same key.
+    """
+
+    params: Parameters
+    surface: Any = field(default_factory=lambda: {"pattern": "smooth"})
+    label: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "surface", _surface.canonical(self.surface))
+
+    def resolved(self) -> dict[str, Any]:
+        """The fully resolved configuration: every parameter (SI) and the canonical surface; a
+        mask file enters through the hash of its content, so editing the file changes the key."""
+        surf = dict(self.surface)
+        if "file" in surf:
+            surf["file_sha256"] = _file_hash(surf["file"])
+        return {"params": {k: _jsonable(v) for k, v in self.params.to_dict().items()}, "surface": surf}
+
+    def key(self) -> str:
+        """16 hex digits identifying the run (SHA-256 of the resolved configuration)."""
+        text = json.dumps(self.resolved(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def with_seed(self, seed: int) -> "RunSpec":
+        return RunSpec(self.params.replace(seed=int(seed)), self.surface, self.label)
+
+    def contact(self) -> np.ndarray:
+        """The contact mask of this run's mesh."""
+        return _surface.from_spec(self.surface, self.params.nx, self.params.ny)
+
+    def to_config(self) -> dict[str, dict[str, Any]]:
+        """A nested mapping in the layout of a config file (sections of params.SECTIONS)."""
+        out: dict[str, dict[str, Any]] = {}
+        for name, value in self.params.to_dict().items():
+            if value is None:
+                continue
+            out.setdefault(SPECS[name].section, {})[name] = list(value) if isinstance(value, tuple) else value
+        out["surface"] = dict(self.surface)
+        return out
+
+
+def _jsonable(v):
+    return list(v) if isinstance(v, tuple) else v
+
+
+def _file_hash(path) -> str:
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:
+        return "unreadable"
+
+
+def execute(spec: RunSpec, *, threads: int | None = None, progress: bool = False):
+    """Run ``spec`` and return its Result, with the run key and surface in its attributes."""
+    from .engine import simulate
+
+    contact = spec.contact()
+    result = simulate(spec.params, contact, threads=threads, progress=progress)
+    result.attrs.update({
+        "run_key": spec.key(),
+        "surface": json.dumps(spec.surface, sort_keys=True),
+        "surface_description": _surface.describe(spec.surface),
+        "label": spec.label,
+    })
+    return result
+
+
+def realisation_seeds(base_seed: int, realisations: int) -> list[int]:
+    """Seeds of ``realisations`` independent realisations, all reproducible from ``base_seed``.
+
+    NumPy's SeedSequence spawns statistically independent children: seed r is child r of
+    ``base_seed``, so adding realisations keeps the earlier ones.
+    """
+    if realisations < 1:
+        from .errors import ConfigError
+
+        raise ConfigError("realisations", f"must be an integer >= 1, got {realisations}")
+    root = np.random.SeedSequence(int(base_seed))
+    return [int(c.generate_state(1, np.uint64)[0] >> np.uint64(1)) for c in root.spawn(realisations)]
