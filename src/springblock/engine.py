@@ -19,7 +19,7 @@ import numba
 import numpy as np
 
 from . import kernels as K
-from .errors import ConfigError
+from .errors import ConfigError, NumericalError
 from .params import Parameters
 from .rng import draw_pairs
 from .surface import check_mask
@@ -166,6 +166,7 @@ class Run:
         if st.step >= stop:
             return st.step
         t0 = _time.perf_counter()
+        good = self.checkpoint_copy()
         st.step = self._advance(
             st.ux, st.uy, st.vx, st.vy, st.slipping, st.ever, st.mu_s, st.mu_d, st.draws,
             self.contact, self.fn, *self._consts,
@@ -173,6 +174,15 @@ class Run:
             r["mu"], r["ffx"], r["ffy"], r["slx"], r["sly"], r["slip"], r["ever"],
             self.snap_steps, self.snaps, self.snap_time, self.istat, self.fstat)
         self.wall_time += _time.perf_counter() - t0
+        problem = self._numerical_problem()
+        if problem:
+            bad_step = st.step
+            self.restore(good)
+            raise NumericalError(
+                f"{problem} between t = {good['step'] * self.params.time_step:.6g} s and "
+                f"t = {bad_step * self.params.time_step:.6g} s; the run is kept at the last good "
+                f"state (t = {self.state.step * self.params.time_step:.6g} s). Likely cause: "
+                f"{self._likely_cause()}", result=self.result())
         if not self.fixed and self.istat[K.I_FULL_STEP] >= 0:
             self.n_end = min(self.n_max, int(self.istat[K.I_FULL_STEP]) + self.kinetic_steps)
         return st.step
@@ -186,7 +196,9 @@ class Run:
         """
         h = self.params.time_step
         # Chunks of about 2e7 block-steps keep the progress bar alive at no measurable cost.
-        chunk = max(64, int(2e7 // self.contact.size))
+        # Chunks of at most 2e7 block-steps or 2e4 steps: the progress bar stays alive and a
+        # numerical failure loses little (the state at the start of a chunk is kept).
+        chunk = max(64, min(20000, int(2e7 // self.contact.size)))
         bar = _progress_bar(self.n_end * h, progress)
         last = _time.perf_counter()
         while not self.done:
@@ -201,6 +213,50 @@ class Run:
         if bar is not None:
             bar.close()
         return self.result()
+
+    # ----- numerical safety -----
+    def _numerical_problem(self) -> str | None:
+        st = self.state
+        if not (np.isfinite(st.ux).all() and np.isfinite(st.uy).all() and np.isfinite(st.vx).all()
+                and np.isfinite(st.vy).all() and np.isfinite(self.fstat[K.F_MU_LAST])):
+            return "non-finite displacements, velocities or forces appeared"
+        # No physical force stretches a shear spring by a whole spacing (the largest friction
+        # force, mu_s F_n, stretches it by ~1e-2 l at the defaults): beyond that it is a runaway.
+        t = st.step * self.params.time_step
+        Vx, Vy = self.params.slider_direction
+        V = self.params.slider_velocity
+        stretch = np.hypot(V * Vx * t - st.ux, V * Vy * t - st.uy).max()
+        if stretch > self.params.spacing:
+            return (f"runaway: a block moved {stretch / self.params.spacing:.3g} spacings away from "
+                    f"its slider position")
+        return None
+
+    def _likely_cause(self) -> str:
+        from .lattice import stability_limit
+
+        p = self.params
+        h_max = stability_limit(p)
+        if p.time_step > 0.5 * h_max:
+            return (f"time_step = {p.time_step:g} s is close to the RK4 stability limit "
+                    f"{h_max:.3g} s of this mesh; use a smaller time step")
+        return ("forces too large for the mesh (e.g. a pressure or friction coefficients so large "
+                "that springs are stretched beyond their spacing); check pressure, mu_s_mean and "
+                "youngs_modulus, or reduce time_step")
+
+    def checkpoint_copy(self) -> dict:
+        """A deep copy of :meth:`checkpoint` (the kernel modifies the arrays in place)."""
+        return {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self.checkpoint().items()}
+
+    def restore(self, data: dict) -> None:
+        """Put the run back in the state of a :meth:`checkpoint_copy`."""
+        for k in self._STATE_ARRAYS:
+            getattr(self.state, k)[...] = data[f"state_{k}"]
+        self.state.step = int(data["step"])
+        for k in self.rec:
+            self.rec[k][...] = data[f"rec_{k}"]
+        for k in self._CHECKPOINT_ARRAYS:
+            getattr(self, k)[...] = data[k]
+        self.n_end = int(data["n_end"])
 
     # ----- checkpoint and restart -----
     _CHECKPOINT_ARRAYS = ("snaps", "snap_time", "istat", "fstat")

@@ -30,3 +30,12 @@ class ConfigError(SpringblockError, ValueError):
 
 class IncompleteRunError(SpringblockError):
     """A coefficient was asked of a run too short to define it."""
+
+
+class NumericalError(SpringblockError):
+    """The integration went wrong (non-finite values or a runaway). ``result`` holds the run up
+    to the last good state, which the run keeps."""
+
+    def __init__(self, message: str, result=None):
+        super().__init__(message)
+        self.result = result
