@@ -195,7 +195,6 @@ class Run:
         (atomically) that often, so that :meth:`from_checkpoint` can resume it bit for bit.
         """
         h = self.params.time_step
-        # Chunks of about 2e7 block-steps keep the progress bar alive at no measurable cost.
         # Chunks of at most 2e7 block-steps or 2e4 steps: the progress bar stays alive and a
         # numerical failure loses little (the state at the start of a chunk is kept).
         chunk = max(64, min(20000, int(2e7 // self.contact.size)))
