@@ -204,8 +204,7 @@ class Run:
             self.advance(self.state.step + chunk)
             if bar is not None:
                 bar.total = self.n_end * h
-                bar.n = self.state.step * h
-                bar.refresh()
+                bar.update(self.state.step * h - bar.n)
             if checkpoint_every is not None and _time.perf_counter() - last >= checkpoint_every:
                 self.save_checkpoint(checkpoint_path)
                 last = _time.perf_counter()

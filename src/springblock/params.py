@@ -342,6 +342,10 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         raise ConfigError(str(path), "configuration file not found") from None
     except IsADirectoryError:
         raise ConfigError(str(path), "is a directory, expected a TOML configuration file") from None
+    except PermissionError:
+        raise ConfigError(str(path), "configuration file not readable (permission denied)") from None
+    except UnicodeDecodeError:
+        raise ConfigError(str(path), "not a UTF-8 text file (a TOML configuration must be UTF-8)") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(str(path), f"not valid TOML ({exc})") from None
 

@@ -181,8 +181,11 @@ class Result:
         for k in ("finite", "parallel"):
             if k in stats:
                 stats[k] = bool(stats[k])
+        # keep the provenance of the file (a re-save must not stamp a new date or version)
+        keep = {k: ds.attrs[k] for k in ("created", "springblock_version", "run_key", "surface",
+                                          "surface_description", "label") if k in ds.attrs}
         return cls(params=params, contact=ds["contact"].values.astype(bool), series=s,
-                   snapshots=snapshots, stats=stats)
+                   snapshots=snapshots, stats=stats, attrs=keep)
 
     def save(self, path: str | Path) -> Path:
         """Write the dataset to NetCDF atomically (temporary file in the same folder, then rename),
@@ -212,6 +215,10 @@ def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
         ds.to_netcdf(tmp, engine="h5netcdf")
         with open(tmp, "rb") as fh:
             os.fsync(fh.fileno())
+        # mkstemp creates the file private (0600); a result gets the usual permissions
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -52,7 +52,9 @@ def to_si(key: str, value: object, si_unit: str) -> float:
         if q.dimensionality != expected:
             want = si_unit if si_unit else "a pure number"
             raise ConfigError(key, f"{value!r} has dimension {q.dimensionality}, expected {want}")
-        x = _clean(float(q.to(si_unit).magnitude))
+        x = float(q.to(si_unit).magnitude)
+        if q.units != ureg.Quantity(1, si_unit).units:
+            x = _clean(x)  # only a conversion leaves noise; a value already in SI stays exact
     else:
         raise ConfigError(key, f"expected a number or a string with units, got {type(value).__name__}")
     if not math.isfinite(x):

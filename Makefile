@@ -1,0 +1,38 @@
+# make run   : create .venv (if missing), install springblock, run the small default case
+# make test  : create .venv (if missing), install springblock with its test extras, run pytest
+# The venv is created once; the package is re-installed when pyproject.toml changes (stamp files).
+# Pass arguments with ARGS / PYTEST_ARGS, e.g. make run ARGS="examples/smooth.toml".
+
+PYTHON ?= $(shell command -v python3.11 2>/dev/null || command -v python3 2>/dev/null)
+VENV   := .venv
+BIN    := $(VENV)/bin
+ARGS        ?=
+PYTEST_ARGS ?=
+
+.PHONY: run test install clean-venv
+
+run: $(VENV)/.installed
+	$(BIN)/springblock run $(ARGS)
+
+test: $(VENV)/.installed-test
+	$(BIN)/pytest $(PYTEST_ARGS)
+
+install: $(VENV)/.installed
+
+$(BIN)/python:
+	@test -n "$(PYTHON)" || { echo "make: python3.11 (or python3 >= 3.11) not found" >&2; exit 1; }
+	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11))' || \
+	  { echo "make: $(PYTHON) is older than 3.11; run make PYTHON=/path/to/python3.11" >&2; exit 1; }
+	$(PYTHON) -m venv $(VENV)
+
+$(VENV)/.installed: pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install -e .
+	touch $@
+
+# The test extras include everything the package needs, so they satisfy 'run' as well.
+$(VENV)/.installed-test: pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install -e '.[test]'
+	touch $(VENV)/.installed $@
+
+clean-venv:
+	rm -rf $(VENV)

@@ -1,0 +1,7 @@
+"""``python -m springblock``: the same as the ``springblock`` command."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())
