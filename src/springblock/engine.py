@@ -55,11 +55,13 @@ class State:
     draws: np.ndarray
 
 
-def init_state(params: Parameters, contact: np.ndarray) -> State:
+def init_state(params: Parameters, contact=None) -> State:
     """All blocks at rest at their rest positions, stuck, with draw 0 of their coefficients.
 
     Blocks outside the contact have zero coefficients (they never touch the plane).
     """
+    # None is the smooth surface; a mask without contact is allowed here (frictionless mesh)
+    contact = check_mask(None, params.nx, params.ny) if contact is None else np.asarray(contact, bool)
     shape = (params.nx, params.ny)
     blocks = np.arange(params.nx * params.ny)
     mu_s, mu_d = draw_pairs(params.seed, blocks, 0, params.mu_s_mean, params.mu_s_sd,

@@ -134,19 +134,21 @@ def _accelerations(px, py, qx, qy, wx, wy, t, B, D, relative, Ks, Vx, Vy, gma, i
     nx, ny = px.shape
     for i in nb.prange(nx):
         for j in range(ny):
-            fx, fy = motor_force(_pair_sum(B, i, j, 0), _pair_sum(B, i, j, 1), px[i, j], py[i, j],
+            mx, my = motor_force(_pair_sum(B, i, j, 0), _pair_sum(B, i, j, 1), px[i, j], py[i, j],
                                  t, Ks, Vx, Vy)
+            fx = mx
+            fy = my
             if relative:
                 fx += _pair_sum(D, i, j, 0)
                 fy += _pair_sum(D, i, j, 1)
-            _accelerate(fx, fy, qx, qy, wx, wy, i, j, gma, inv_m, fric, moving, ax, ay)
+            _accelerate(fx, fy, mx, my, qx, qy, wx, wy, i, j, gma, inv_m, fric, moving, ax, ay)
 
 
 @nb.njit(inline="always", **_OPTS)
-def _accelerate(fx, fy, qx, qy, wx, wy, i, j, gma, inv_m, fric, moving, ax, ay):
-    """a = (F + F_fr + F_d) / m for a moving block, 0 for a stuck one; F holds every force but
-    friction and absolute damping, (qx, qy) are the stage velocities, (wx, wy) those at the step
-    start.
+def _accelerate(fx, fy, mx, my, qx, qy, wx, wy, i, j, gma, inv_m, fric, moving, ax, ay):
+    """a = (F + F_fr + F_d) / m for a moving block, 0 for a stuck one; F = (fx, fy) holds every
+    force but friction and absolute damping, (mx, my) is F_mot (F without relative damping),
+    (qx, qy) are the stage velocities, (wx, wy) those at the step start.
 
     Kinetic friction opposes the stage velocity; where that velocity has turned by 90 degrees or
     more from the step-start one (the block is stopping within this step) it keeps opposing the
@@ -160,11 +162,11 @@ def _accelerate(fx, fy, qx, qy, wx, wy, i, j, gma, inv_m, fric, moving, ax, ay):
     v0y = wy[i, j]
     sp = math.sqrt(vx * vx + vy * vy)
     sp0 = math.sqrt(v0x * v0x + v0y * v0y)
-    fm = math.sqrt(fx * fx + fy * fy)
+    fm = math.sqrt(mx * mx + my * my)
     turned = sp0 > 0.0 and vx * v0x + vy * v0y <= 0.0
     moving_v = sp > 0.0
-    dx = v0x if turned else (vx if moving_v else fx)
-    dy = v0y if turned else (vy if moving_v else fy)
+    dx = v0x if turned else (vx if moving_v else mx)
+    dy = v0y if turned else (vy if moving_v else my)
     dn = sp0 if turned else (sp if moving_v else fm)
     f = fric[i, j] / dn if dn > 0.0 else 0.0
     a1 = (fx - f * dx - gma * vx) * inv_m
@@ -255,12 +257,14 @@ def _accelerations_from_motor(fmx, fmy, qx, qy, gma, inv_m, fric, moving, ax, ay
     nx, ny = fmx.shape
     for i in nb.prange(nx):
         for j in range(ny):
-            fx = fmx[i, j]
-            fy = fmy[i, j]
+            mx = fmx[i, j]
+            my = fmy[i, j]
+            fx = mx
+            fy = my
             if relative:
                 fx += _pair_sum(D, i, j, 0)
                 fy += _pair_sum(D, i, j, 1)
-            _accelerate(fx, fy, qx, qy, qx, qy, i, j, gma, inv_m, fric, moving, ax, ay)
+            _accelerate(fx, fy, mx, my, qx, qy, qx, qy, i, j, gma, inv_m, fric, moving, ax, ay)
 
 
 def _finish(ux, uy, vx, vy, dux, duy, dvx, dvy, k4ux, k4uy, k4x, k4y, h6, contact, moving, slipping,

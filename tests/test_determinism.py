@@ -1,0 +1,145 @@
+"""Reproducibility: one seed gives one run bit for bit, whatever the kernel options.
+
+- the same seed twice: identical final state, series and coefficients;
+- another seed: different coefficients, hence a different run;
+- the event skip (jumping over steps in which every block is stuck) changes no state and no
+  discrete outcome, and the force observables only by rounding;
+- the row-parallel kernel with 1 or 2 threads gives the serial kernel's bits.
+
+Runs go to full detachment plus a kinetic phase long enough for (mu_d)_M (2000 steps), in a regime
+with stick-slip (re-sticks and redraws happen; asserted), on small meshes with more rows than
+threads.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+import pytest
+
+import springblock as sb
+
+STATE_FIELDS = ("ux", "uy", "vx", "vy", "slipping", "ever", "mu_s", "mu_d", "draws")
+STAT_FIELDS = ("steps", "peak_step", "full_detachment_step", "kinetic_steps", "mu_peak",
+               "mu_kinetic_sum")
+
+
+def cavities(nx, ny, n=2):
+    i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    return ~(((i // n) % 2 == 1) & ((j // n) % 2 == 1))
+
+
+def make_params(**kw):
+    base = dict(nx=10, ny=8, slider_velocity=0.01, mu_s_sd=0.3, mu_d_mean=0.3,
+                kinetic_duration=2e-5, sample_interval=2e-8, seed=21)
+    base.update(kw)
+    return sb.Parameters(**base)
+
+
+def run(params, contact=None, **kw):
+    return sb.Run(params, contact, **kw).run()
+
+
+def assert_identical(a, b):
+    """Bit-for-bit equality of two Results (state, series, statistics, coefficients)."""
+    for name in STATE_FIELDS:
+        x, y = getattr(a.final_state, name), getattr(b.final_state, name)
+        assert x.dtype == y.dtype and np.array_equal(x, y), f"final_state.{name} differs"
+    assert a.final_state.step == b.final_state.step
+    assert a.series.keys() == b.series.keys()
+    for name in a.series:
+        assert np.array_equal(a.series[name], b.series[name], equal_nan=True), f"series[{name!r}] differs"
+    for name in STAT_FIELDS:
+        assert a.stats[name] == b.stats[name], f"stats[{name!r}]: {a.stats[name]!r} != {b.stats[name]!r}"
+    assert a.mu_s == b.mu_s
+    assert a.mu_d == b.mu_d
+
+
+def assert_eventful(res):
+    """The run is not vacuous: it reached full detachment, has a kinetic phase, blocks re-stuck."""
+    assert res.stats["full_detachment_step"] > 0
+    assert res.stats["kinetic_steps"] >= 1000
+    assert res.final_state.draws.sum() >= 5
+    assert 0.0 < res.mu_d < res.mu_s
+
+
+@pytest.fixture(scope="module")
+def reference():
+    res = run(make_params(), parallel=False, event_skip=True)
+    assert_eventful(res)
+    return res
+
+
+def test_same_seed_same_bits(reference):
+    again = run(make_params(), parallel=False, event_skip=True)
+    assert_identical(reference, again)
+
+
+def test_other_seed_other_run(reference):
+    other = run(make_params(seed=22), parallel=False, event_skip=True)
+    assert_eventful(other)
+    assert not np.array_equal(sb.init_state(make_params(seed=22), np.ones((10, 8), bool)).mu_s,
+                              sb.init_state(make_params(), np.ones((10, 8), bool)).mu_s)
+    assert not np.array_equal(other.final_state.ux, reference.final_state.ux)
+    n = min(len(other.series["mu"]), len(reference.series["mu"]))
+    assert not np.array_equal(other.series["mu"][:n], reference.series["mu"][:n])
+    assert other.mu_s != reference.mu_s
+    assert other.mu_d != reference.mu_d
+
+
+@pytest.fixture(scope="module")
+def without_skip(reference):
+    assert reference.stats["steps_skipped"] > 100  # the static phase was jumped over
+    plain = run(make_params(), parallel=False, event_skip=False)
+    assert plain.stats["steps_skipped"] == 0
+    return plain
+
+
+def test_event_skip_is_exact(reference, without_skip):
+    """The skip leaves the trajectory and every discrete outcome unchanged, bit for bit. The force
+    observables of skipped steps are formed in closed form, -(sum F_el + K_s (N V t - sum u)),
+    instead of row by row, so they agree to rounding only (docs/model.md section 5.3); so do
+    (mu_s)_M and (mu_d)_M when the peak or kinetic steps fall in a skipped interval."""
+    a, b = reference, without_skip
+    for name in STATE_FIELDS:
+        assert np.array_equal(getattr(a.final_state, name), getattr(b.final_state, name)), name
+    for name in ("steps", "peak_step", "full_detachment_step", "kinetic_steps"):
+        assert a.stats[name] == b.stats[name], name
+    for name in ("time", "slip", "ever"):
+        assert np.array_equal(a.series[name], b.series[name]), name
+    for name in ("mu", "ffx", "ffy", "slx", "sly"):
+        x, y = a.series[name], b.series[name]
+        scale = np.max(np.abs(y))
+        assert np.max(np.abs(x - y)) <= 1e-14 * scale, name
+    assert a.mu_s == pytest.approx(b.mu_s, rel=1e-14, abs=0)
+    assert a.mu_d == pytest.approx(b.mu_d, rel=1e-14, abs=0)
+
+
+@pytest.fixture
+def restore_threads():
+    n = numba.get_num_threads()
+    yield
+    numba.set_num_threads(n)
+
+
+VARIANTS = {
+    "smooth": (dict(), None),
+    # non-contact blocks (never skipped, always free), a slanted drive and relative damping, which
+    # couples each block to the stage velocities of the neighbouring rows
+    "cavities-angle30-relative": (dict(sliding_angle=30.0, damping_mode="relative"), cavities(10, 8)),
+}
+
+
+@pytest.mark.parametrize("variant", list(VARIANTS))
+def test_parallel_kernel_matches_serial(variant, restore_threads):
+    over, contact = VARIANTS[variant]
+    p = make_params(**over)
+    serial = run(p, contact, parallel=False)
+    assert_eventful(serial)
+    threads = [1] + ([2] if numba.config.NUMBA_NUM_THREADS >= 2 else [])
+    for k in threads:
+        par = run(p, contact, parallel=True, threads=k)
+        assert par.stats["parallel"] and par.stats["threads"] == k
+        assert_identical(serial, par)
+    if len(threads) == 1:
+        pytest.skip("only one Numba thread available: 2-thread run not checked")
