@@ -1,6 +1,7 @@
 """The ``springblock`` command.
 
-    springblock run [CONFIG.toml] [--out DIR] [--set KEY=VALUE ...] [--seed N] [--no-progress] [--quiet]
+    springblock run [CONFIG.toml] [--out DIR] [--set KEY=VALUE ...] [--seed N]
+                    [--checkpoint-every SECONDS] [--resume] [--no-progress] [--quiet]
 
 A subcommand is added by a function ``add_parser(subparsers)`` that adds its parser and sets
 ``func`` (``args -> exit status``) as its default; ``run`` is added here, and every other command
@@ -28,7 +29,7 @@ from .errors import SpringblockError
 PROG = "springblock"
 
 # Modules with ``add_parser(subparsers)`` for the commands after ``run``, in the order of --help.
-COMMANDS: tuple[str, ...] = ("springblock.surface_cli",)
+COMMANDS: tuple[str, ...] = ("springblock.surface_cli", "springblock.movie_cli", "springblock.sweep_cli")
 
 
 class UsageError(SpringblockError):
@@ -103,6 +104,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
                         "TOML value or a bare string, e.g. --set n=40 --set pressure='0.1 MPa' "
                         "--set surface.pattern=smooth (repeatable, applied in order)")
     p.add_argument("--seed", type=int, metavar="N", help="seed of the random friction coefficients")
+    p.add_argument("--checkpoint-every", type=_seconds, metavar="SECONDS",
+                   help=f"save the whole run to DIR/{CHECKPOINT} every SECONDS of wall time "
+                        "(removed when the run ends)")
+    p.add_argument("--resume", action="store_true",
+                   help=f"continue from DIR/{CHECKPOINT} if it is there (needs --out DIR); the result "
+                        "is the same, bit for bit, as that of an uninterrupted run")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--quiet", action="store_true",
                    help="print nothing but errors (the results are in DIR)")
@@ -110,21 +117,72 @@ def add_parser(sub) -> argparse.ArgumentParser:
     return p
 
 
+CHECKPOINT = "checkpoint.npz"
+
+
+def _seconds(text: str) -> float:
+    import math
+
+    try:
+        x = float(text)
+    except ValueError:
+        x = math.nan
+    if not (math.isfinite(x) and x > 0):
+        raise argparse.ArgumentTypeError(f"expected a wall time in seconds > 0, got {text!r}")
+    return x
+
+
+def _resumed_run(path: Path, params, contact):
+    """The run saved in the checkpoint at ``path``, checked to be the run asked for."""
+    import numpy as np
+
+    from .engine import Run
+
+    try:
+        run = Run.from_checkpoint(path)
+    except SpringblockError as exc:
+        raise SpringblockError(f"--resume: {exc}; delete it to start afresh") from None
+    except Exception as exc:  # a foreign .npz: keys or values missing
+        raise SpringblockError(f"--resume: {path}: not a readable checkpoint ({type(exc).__name__}: {exc}); "
+                               "delete it to start afresh") from None
+    if run.params != params or not np.array_equal(run.contact, contact):
+        what = "parameters" if run.params != params else "contact mask"
+        raise SpringblockError(f"--resume: {path} is the checkpoint of another run (its {what} differ "
+                               "from this configuration's); run with the same configuration, or delete it")
+    return run
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from . import config as cfg
-    from .engine import PARALLEL_MIN_BLOCKS, simulate
+    from .engine import PARALLEL_MIN_BLOCKS, Run
     from .plot import plot_friction
     from .surface import describe
 
     rc = cfg.load(args.config, args.overrides, args.seed)
     contact = rc.contact()
+    if args.resume and args.out is None:
+        raise UsageError("--resume needs --out DIR, the folder of the interrupted run")
     out = prepare_output_dir(args.out)
     say = (lambda *a: None) if args.quiet else print
+    checkpoint = out / CHECKPOINT
+    run = None
+    if args.resume:
+        if checkpoint.exists():
+            run = _resumed_run(checkpoint, rc.params, contact)
+            say(f"resuming from {checkpoint} at t = {run.step * rc.params.time_step:.6g} s")
+        else:
+            say(f"no checkpoint in {out}/: starting from the beginning")
 
     if not args.quiet and not kernels_cached(contact.size >= PARALLEL_MIN_BLOCKS):
         print(f"{PROG}: compiling kernels (first run only)...", file=sys.stderr, flush=True)
     progress = not (args.no_progress or args.quiet) and sys.stderr.isatty()
-    result = simulate(rc.params, contact, progress=progress)
+    if run is None:
+        run = Run(rc.params, contact)
+    try:
+        result = run.run(progress, checkpoint_every=args.checkpoint_every,
+                         checkpoint_path=checkpoint if args.checkpoint_every else None)
+    except OSError as exc:
+        raise SpringblockError(f"cannot write the checkpoint {checkpoint}: {exc.strerror or exc}") from None
 
     command = shlex.join([PROG, *args.argv])
     summary = result.summary()
@@ -136,6 +194,8 @@ def cmd_run(args: argparse.Namespace) -> int:
                             f"seed {rc.params.seed}")
         cfg.write_toml(out / "config.toml", rc.params, rc.surface, cfg.default_header(command))
         cfg.write_text_atomic(out / "summary.txt", summary_text(summary, command))
+        if args.checkpoint_every or args.resume:
+            checkpoint.unlink(missing_ok=True)  # the run is complete: its checkpoint is obsolete
     except OSError as exc:
         raise SpringblockError(f"cannot write results to {out}: {exc.strerror or exc}") from None
     say(f"results in {out}/ (result.nc, friction.png, config.toml, summary.txt)")
