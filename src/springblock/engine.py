@@ -148,7 +148,7 @@ class Run:
                         params.mass, params.damping, params.damping_mode == "relative", h, params.F_N,
                         np.int64(params.seed), params.redraw_on_restick, params.mu_s_mean,
                         params.mu_s_sd, params.mu_d_mean, params.mu_d_sd, max(self.n_contact, 1),
-                        n_free, bool(event_skip))
+                        n_free, bool(event_skip), params.hold_on_reversal)
         self.wall_time = 0.0
 
     @property
@@ -313,9 +313,12 @@ class Run:
             raise SpringblockError(f"{path}: no such checkpoint") from None
         except Exception as exc:  # a truncated or foreign file
             raise SpringblockError(f"{path}: not a readable checkpoint ({exc})") from None
-        params = Parameters.from_attrs(json.loads(str(data["params_json"])))
-        contact = data["contact"].astype(bool)
-        state = State(int(data["step"]), *(data[f"state_{k}"].copy() for k in cls._STATE_ARRAYS))
+        try:
+            params = Parameters.from_attrs(json.loads(str(data["params_json"])))
+            contact = data["contact"].astype(bool)
+            state = State(int(data["step"]), *(data[f"state_{k}"].copy() for k in cls._STATE_ARRAYS))
+        except (KeyError, ValueError) as exc:
+            raise SpringblockError(f"{path}: not a springblock checkpoint (missing or bad {exc})") from None
         run = cls(params, contact, state=state, allow_no_contact=not contact.any(), **kwargs)
         for k in run.rec:
             run.rec[k] = data[f"rec_{k}"].copy()

@@ -60,35 +60,46 @@ class LocalExecutor:
                                    initializer=_single_thread_worker)
 
     def imap(self, fn: Callable, items: Iterable) -> Iterator[tuple[int, Any]]:
+        from collections import deque
         from concurrent.futures import FIRST_COMPLETED, wait
         from concurrent.futures.process import BrokenProcessPool
 
-        pending = [(i, item, 0) for i, item in enumerate(items)]
-        while pending:
+        queue = deque((i, item, 0) for i, item in enumerate(items))
+        running: dict = {}
+        while queue or running:
             if self._pool is None:
                 self._pool = self._new_pool()
-            futures = {self._pool.submit(fn, item): (i, item, tries) for i, item, tries in pending}
-            pending = []
-            not_done = set(futures)
-            while not_done:
-                done, not_done = wait(not_done, return_when=FIRST_COMPLETED)
-                for fut in done:
-                    i, item, tries = futures[fut]
-                    try:
-                        result = fut.result()
-                    except BrokenProcessPool:
-                        # A worker died: every task in flight is lost with the pool. Which one
-                        # killed it cannot be told, so all are retried on a new pool.
-                        if tries < self.retries:
-                            pending.append((i, item, tries + 1))
-                        else:
-                            yield i, WorkerLost(f"task {i}: its worker died {tries + 1} times")
-                        continue
-                    except Exception as exc:
-                        yield i, exc
-                        continue
-                    yield i, result
-            if pending:
+            # At most one task per worker is submitted: when a worker dies, the tasks lost with
+            # the pool are exactly those that were running, and only they use up a try.
+            while queue and len(running) < self.workers:
+                i, item, tries = queue.popleft()
+                running[self._pool.submit(fn, item)] = (i, item, tries)
+            done, _ = wait(running, return_when=FIRST_COMPLETED)
+            broken = False
+            for fut in done:
+                i, item, tries = running.pop(fut)
+                try:
+                    result = fut.result()
+                except BrokenProcessPool:
+                    broken = True
+                    # Which of the running tasks killed the worker cannot be told: all are retried.
+                    if tries < self.retries:
+                        queue.appendleft((i, item, tries + 1))
+                    else:
+                        yield i, WorkerLost(f"task {i}: its worker died ({tries + 1} tries)")
+                    continue
+                except Exception as exc:
+                    yield i, exc
+                    continue
+                yield i, result
+            if broken:
+                # the other running tasks are lost too; give them back to the queue
+                for fut, (i, item, tries) in list(running.items()):
+                    if tries < self.retries:
+                        queue.appendleft((i, item, tries + 1))
+                    else:
+                        yield i, WorkerLost(f"task {i}: its worker died ({tries + 1} tries)")
+                running.clear()
                 self._pool.shutdown(wait=False, cancel_futures=True)
                 self._pool = None
 
@@ -100,17 +111,17 @@ class LocalExecutor:
 
 class DaskExecutor:
     """Tasks on a Dask distributed cluster: an existing scheduler (``address``) or a local
-    cluster of ``n_workers`` single-threaded worker processes. Dask retries a task whose worker
-    died on another worker (``retries``)."""
+    cluster of ``n_workers`` single-threaded worker processes. The scheduler itself reruns a task
+    whose worker died (up to its ``allowed-failures``, then the task fails with KilledWorker);
+    an exception raised by the task is not retried."""
 
-    def __init__(self, address: str | None = None, n_workers: int | None = None, retries: int = 2):
+    def __init__(self, address: str | None = None, n_workers: int | None = None):
         try:
             from dask.distributed import Client, LocalCluster
         except ImportError:  # pragma: no cover - depends on the installation
             from .errors import ConfigError
 
             raise ConfigError("scheduler", "Dask is not installed: pip install 'springblock[dask]'") from None
-        self.retries = retries
         if address:
             self._cluster = None
             self._client = Client(address)
@@ -125,8 +136,8 @@ class DaskExecutor:
         from dask.distributed import as_completed
 
         items = list(items)
-        futures = [self._client.submit(fn, item, key=f"springblock-{i}-{id(items)}", pure=False,
-                                       retries=self.retries) for i, item in enumerate(items)]
+        futures = [self._client.submit(fn, item, key=f"springblock-{i}-{id(items)}", pure=False)
+                   for i, item in enumerate(items)]
         index = {f.key: i for i, f in enumerate(futures)}
         for fut in as_completed(futures):
             i = index[fut.key]

@@ -311,7 +311,7 @@ def _advance(
     contact, fn,
     # constants
     l, kax, kdg, Ks, Vx, Vy, mass, gamma, relative, h, F_N, seed, redraw,
-    ms_mean, ms_sd, md_mean, md_sd, n_contact, n_free, skip,
+    ms_mean, ms_sd, md_mean, md_sd, n_contact, n_free, skip, hold,
     # control
     n0, n_stop, stop_at_full, sps,
     # records
@@ -355,6 +355,12 @@ def _advance(
     row_i = np.zeros((nx, 2), np.int64)
     thr = mu_s * fn
     fric = mu_d * fn
+    # Velocities the friction of a stopping block keeps opposing: the step-start ones (hold);
+    # without hold, the stage's own velocities, which never turn from themselves: no such rule.
+    wax = vx if hold else qax
+    way = vy if hold else qay
+    wbx = vx if hold else qbx
+    wby = vy if hold else qby
     n = n0
     while n < n_stop:
         t = n * h
@@ -433,19 +439,19 @@ def _advance(
         _bonds(pax, pay, l, kax, kdg, *B)
         if relative:
             _damping_bonds(qax, qay, gmr, *D)
-        _accelerations(pax, pay, qax, qay, vx, vy, th, B, D, relative, Ks, Vx, Vy, gma, inv_m, fric, moving, kx, ky)
+        _accelerations(pax, pay, qax, qay, wax, way, th, B, D, relative, Ks, Vx, Vy, gma, inv_m, fric, moving, kx, ky)
         _rk_stage(qax, kx, ux, vx, dux, dvx, 2.0, h2, pbx, qbx, moving)
         _rk_stage(qay, ky, uy, vy, duy, dvy, 2.0, h2, pby, qby, moving)
         _bonds(pbx, pby, l, kax, kdg, *B)
         if relative:
             _damping_bonds(qbx, qby, gmr, *D)
-        _accelerations(pbx, pby, qbx, qby, vx, vy, th, B, D, relative, Ks, Vx, Vy, gma, inv_m, fric, moving, kx, ky)
+        _accelerations(pbx, pby, qbx, qby, wbx, wby, th, B, D, relative, Ks, Vx, Vy, gma, inv_m, fric, moving, kx, ky)
         _rk_stage(qbx, kx, ux, vx, dux, dvx, 2.0, h, pax, qax, moving)
         _rk_stage(qby, ky, uy, vy, duy, dvy, 2.0, h, pay, qay, moving)
         _bonds(pax, pay, l, kax, kdg, *B)
         if relative:
             _damping_bonds(qax, qay, gmr, *D)
-        _accelerations(pax, pay, qax, qay, vx, vy, t + h, B, D, relative, Ks, Vx, Vy, gma, inv_m, fric, moving, kx, ky)
+        _accelerations(pax, pay, qax, qay, wax, way, t + h, B, D, relative, Ks, Vx, Vy, gma, inv_m, fric, moving, kx, ky)
         _finish(ux, uy, vx, vy, dux, duy, dvx, dvy, qax, qay, kx, ky, h6, contact, moving, slipping,
                 draws, mu_s, mu_d, fn, thr, fric, seed, redraw, ms_mean, ms_sd, md_mean, md_sd, row_i)
         nslip = 0

@@ -61,6 +61,7 @@ SPECS: dict[str, _Spec] = {
     "mu_d_mean": _Spec("friction", "", "quantity", "mean microscopic dynamic coefficient (mu_d)_m"),
     "mu_d_sd": _Spec("friction", "", "quantity", "standard deviation of mu_d"),
     "redraw_on_restick": _Spec("friction", "", "bool", "draw new coefficients when a block sticks again"),
+    "hold_on_reversal": _Spec("friction", "", "bool", "friction keeps opposing the step-start velocity once a stage velocity turns back"),
     "damping": _Spec("damping", "1/s", "quantity", "damping frequency gamma"),
     "damping_mode": _Spec("damping", "", "choice", "'absolute' (on v_i) or 'relative' (on v_i - v_j)"),
     "time_step": _Spec("run", "s", "quantity", "RK4 time step h"),
@@ -112,6 +113,11 @@ class Parameters:
         Gaussian distributions of the microscopic coefficients, 1.0(1) and 0.50(5).
     redraw_on_restick : bool
         Draw new coefficients for a block each time it sticks again. Default True.
+    hold_on_reversal : bool
+        In the step in which a slipping block stops, its kinetic friction keeps opposing the
+        velocity of the step start once an RK4 stage velocity has turned by 90 degrees or more
+        (default True). False is the literal scheme in which friction follows every stage
+        velocity; it flips within that step and re-sticks the block a step or two late.
     damping : float
         Damping frequency gamma [1/s]. Default 500 1/ms (gamma/omega ~ 0.09).
     damping_mode : str
@@ -150,6 +156,7 @@ class Parameters:
     mu_d_mean: float = 0.5
     mu_d_sd: float = 0.05
     redraw_on_restick: bool = True
+    hold_on_reversal: bool = True
     damping: float = 5e5
     damping_mode: str = "absolute"
     time_step: float = 1e-8
