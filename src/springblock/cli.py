@@ -29,7 +29,8 @@ from .errors import SpringblockError
 PROG = "springblock"
 
 # Modules with ``add_parser(subparsers)`` for the commands after ``run``, in the order of --help.
-COMMANDS: tuple[str, ...] = ("springblock.surface_cli", "springblock.movie_cli", "springblock.sweep_cli")
+COMMANDS: tuple[str, ...] = ("springblock.surface_cli", "springblock.movie_cli", "springblock.sweep_cli",
+                             "springblock.paper_cli")
 
 
 class UsageError(SpringblockError):
