@@ -143,3 +143,25 @@ def test_parallel_kernel_matches_serial(variant, restore_threads):
         assert_identical(serial, par)
     if len(threads) == 1:
         pytest.skip("only one Numba thread available: 2-thread run not checked")
+
+
+@pytest.mark.parametrize("over, hole", [({}, False), ({"sliding_angle": 30.0, "damping_mode": "relative",
+                                                        "damping": 5.6e3}, False),
+                                         ({"redraw_on_restick": False}, True)])
+def test_sparse_mode_is_bit_identical_to_dense(over, hole):
+    """While few blocks move the kernel works block by block (sparse mode); it forms every force
+    with the same operations as the dense bond arrays, so a run gives the same bits either way.
+    The case with a 2 x 2 hole has non-contact blocks that move all the time."""
+    p = sb.Parameters(nx=14, ny=12, kinetic_duration=5e-5, **over)
+    contact = np.ones((14, 12), bool)
+    if hole:
+        contact[6:8, 5:7] = False
+    dense = sb.Run(p, contact, sparse=False).run()
+    sparse = sb.Run(p, contact, sparse=True).run()
+    for name in ("ux", "uy", "vx", "vy", "slipping", "ever", "mu_s", "mu_d", "draws"):
+        assert np.array_equal(getattr(dense.final_state, name), getattr(sparse.final_state, name)), name
+    assert np.array_equal(dense.series["mu"], sparse.series["mu"], equal_nan=True)
+    assert dense.mu_s == sparse.mu_s and dense.mu_d == sparse.mu_d
+    # the kinetic phase really had few blocks moving, so the sparse path was taken
+    kinetic = sparse.series["time"] > sparse.coefficients.t_full
+    assert np.mean(sparse.series["slip"][kinetic]) < 1 / 16

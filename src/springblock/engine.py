@@ -86,12 +86,13 @@ class Run:
     (``advance``), to start from a prepared :class:`State`, or to run a frictionless mesh
     (``contact`` all False, allowed here only).
 
-    Parameters are those of :func:`simulate`; ``state`` replaces the initial state.
+    Parameters are those of :func:`simulate`; ``state`` replaces the initial state; ``sparse``
+    (default true) lets the kernel work block by block while few blocks move (same results).
     """
 
     def __init__(self, params: Parameters, contact=None, *, parallel: bool | None = None,
                  threads: int | None = None, event_skip: bool = True, state: State | None = None,
-                 allow_no_contact: bool = False):
+                 allow_no_contact: bool = False, sparse: bool = True):
         if allow_no_contact and contact is not None and not np.asarray(contact).any():
             contact = np.zeros((params.nx, params.ny), dtype=bool)
         else:
@@ -148,7 +149,7 @@ class Run:
                         params.mass, params.damping, params.damping_mode == "relative", h, params.F_N,
                         np.int64(params.seed), params.redraw_on_restick, params.mu_s_mean,
                         params.mu_s_sd, params.mu_d_mean, params.mu_d_sd, max(self.n_contact, 1),
-                        n_free, bool(event_skip), params.hold_on_reversal)
+                        n_free, bool(event_skip), params.hold_on_reversal, bool(sparse))
         self.wall_time = 0.0
 
     @property

@@ -201,14 +201,22 @@ def _rk_first(q, a, u, v, du, dv, c, o, ov, moving):
             ov[i, j] = v[i, j] + c * a[i, j]
 
 
-def _step_start(ux, uy, vx, vy, t, B, Ks, Vx, Vy, contact, slipping, ever, thr, fric, fmx, fmy,
-                moving, row_f, row_i):
-    """F_mot at the step start, detachment of stuck blocks, and the per-row friction totals."""
+def _step_start(ux, uy, vx, vy, t, B, fel_x, fel_y, sparse, Ks, Vx, Vy, contact, slipping, ever,
+                thr, fric, fmx, fmy, moving, row_f, row_i):
+    """F_mot at the step start, detachment of stuck blocks, and the per-row friction totals.
+
+    The elastic forces come from the bond arrays ``B``, or in sparse mode from ``fel_x, fel_y``
+    (kept up to date block by block, with the same bits)."""
     nx, ny = ux.shape
     for i in nb.prange(nx):
-        for j in range(ny):
-            fmx[i, j], fmy[i, j] = motor_force(_pair_sum(B, i, j, 0), _pair_sum(B, i, j, 1),
-                                               ux[i, j], uy[i, j], t, Ks, Vx, Vy)
+        if sparse:
+            for j in range(ny):
+                fmx[i, j], fmy[i, j] = motor_force(fel_x[i, j], fel_y[i, j], ux[i, j], uy[i, j], t,
+                                                   Ks, Vx, Vy)
+        else:
+            for j in range(ny):
+                fmx[i, j], fmy[i, j] = motor_force(_pair_sum(B, i, j, 0), _pair_sum(B, i, j, 1),
+                                                   ux[i, j], uy[i, j], t, Ks, Vx, Vy)
         sfx = 0.0
         sfy = 0.0
         ssx = 0.0
@@ -267,6 +275,42 @@ def _accelerations_from_motor(fmx, fmy, qx, qy, gma, inv_m, fric, moving, ax, ay
             _accelerate(fx, fy, mx, my, qx, qy, qx, qy, i, j, gma, inv_m, fric, moving, ax, ay)
 
 
+@nb.njit(inline="always", **_OPTS)
+def _finish_block(i, j, ux, uy, vx, vy, dux, duy, dvx, dvy, k4ux, k4uy, k4x, k4y, h6, contact,
+                  slipping, draws, mu_s, mu_d, fn, thr, fric, seed, redraw, ms_mean, ms_sd, md_mean,
+                  md_sd):
+    """New state of moving block (i, j), and its re-stick if its velocity turned back; returns 1
+    if it is a contact block still slipping."""
+    ny = ux.shape[1]
+    vox = vx[i, j]
+    voy = vy[i, j]
+    ux[i, j] += h6 * (dux[i, j] + k4ux[i, j])
+    uy[i, j] += h6 * (duy[i, j] + k4uy[i, j])
+    vnx = vox + h6 * (dvx[i, j] + k4x[i, j])
+    vny = voy + h6 * (dvy[i, j] + k4y[i, j])
+    still = 0
+    if contact[i, j]:
+        # re-stick when the velocity turns by 90 degrees or more within the step;
+        # a block that has just detached (v_old = 0) is not tested
+        if (vox != 0.0 or voy != 0.0) and vnx * vox + vny * voy <= 0.0:
+            vnx = 0.0
+            vny = 0.0
+            slipping[i, j] = 0
+            if redraw:
+                d = draws[i, j] + 1
+                draws[i, j] = d
+                s, dd = draw_pair(seed, i * ny + j, d, ms_mean, ms_sd, md_mean, md_sd)
+                mu_s[i, j] = s
+                mu_d[i, j] = dd
+                thr[i, j] = s * fn[i, j]
+                fric[i, j] = dd * fn[i, j]
+        else:
+            still = 1
+    vx[i, j] = vnx
+    vy[i, j] = vny
+    return still
+
+
 def _finish(ux, uy, vx, vy, dux, duy, dvx, dvy, k4ux, k4uy, k4x, k4y, h6, contact, moving, slipping,
             draws, mu_s, mu_d, fn, thr, fric, seed, redraw, ms_mean, ms_sd, md_mean, md_sd, row_i):
     """Last RK4 stage: the new state, and the re-stick of blocks whose velocity turned back."""
@@ -274,34 +318,227 @@ def _finish(ux, uy, vx, vy, dux, duy, dvx, dvy, k4ux, k4uy, k4x, k4y, h6, contac
     for i in nb.prange(nx):
         nslip = 0
         for j in range(ny):
-            if moving[i, j] == 0:
-                continue
-            vox = vx[i, j]
-            voy = vy[i, j]
-            ux[i, j] += h6 * (dux[i, j] + k4ux[i, j])
-            uy[i, j] += h6 * (duy[i, j] + k4uy[i, j])
-            vnx = vox + h6 * (dvx[i, j] + k4x[i, j])
-            vny = voy + h6 * (dvy[i, j] + k4y[i, j])
-            if contact[i, j]:
-                # re-stick when the velocity turns by 90 degrees or more within the step;
-                # a block that has just detached (v_old = 0) is not tested
-                if (vox != 0.0 or voy != 0.0) and vnx * vox + vny * voy <= 0.0:
-                    vnx = 0.0
-                    vny = 0.0
-                    slipping[i, j] = 0
-                    if redraw:
-                        d = draws[i, j] + 1
-                        draws[i, j] = d
-                        s, dd = draw_pair(seed, i * ny + j, d, ms_mean, ms_sd, md_mean, md_sd)
-                        mu_s[i, j] = s
-                        mu_d[i, j] = dd
-                        thr[i, j] = s * fn[i, j]
-                        fric[i, j] = dd * fn[i, j]
-                else:
-                    nslip += 1
-            vx[i, j] = vnx
-            vy[i, j] = vny
+            if moving[i, j] != 0:
+                nslip += _finish_block(i, j, ux, uy, vx, vy, dux, duy, dvx, dvy, k4ux, k4uy, k4x, k4y,
+                                       h6, contact, slipping, draws, mu_s, mu_d, fn, thr, fric, seed,
+                                       redraw, ms_mean, ms_sd, md_mean, md_sd)
         row_i[i, 0] = nslip
+
+
+# --------------------------------------------------------------------------------------------
+# Sparse mode. When few blocks move (the sliding phase of a smooth surface: well under 1 % of
+# the blocks slip at any time), the stages are computed for the moving blocks only, each from its
+# 8 springs, and the elastic force of the others is kept in an array, updated around the blocks
+# that moved. Every force is formed with the same operations in the same order as in the bond
+# arrays, so both modes give the same bits; the mode only changes the cost.
+# Invariant in sparse mode: the stage buffers hold the state (u, and v = 0) for every block that
+# is not moving.
+# --------------------------------------------------------------------------------------------
+@nb.njit(inline="always", **_OPTS)
+def _block_elastic(px, py, i, j, nx, ny, l, kax, kdg):
+    """Elastic force on block (i, j): exactly _pair_sum of the bond arrays, from the 8 springs."""
+    ld = l * SQRT2
+    e1x = e1y = e0x = e0y = n1x = n1y = n0x = n0y = 0.0
+    d1x = d1y = d0x = d0y = a1x = a1y = a0x = a0y = 0.0
+    x = px[i, j]
+    y = py[i, j]
+    if i + 1 < nx:  # E[i+1, j]: spring (i, j) -> (i+1, j), force on (i, j)
+        e1x, e1y = _spring(px[i + 1, j] - x, py[i + 1, j] - y, l, 0.0, l, kax)
+    if i > 0:  # E[i, j]: spring (i-1, j) -> (i, j), force on (i-1, j)
+        e0x, e0y = _spring(x - px[i - 1, j], y - py[i - 1, j], l, 0.0, l, kax)
+    if j + 1 < ny:  # N[i, j+1]
+        n1x, n1y = _spring(px[i, j + 1] - x, py[i, j + 1] - y, 0.0, l, l, kax)
+    if j > 0:  # N[i, j]
+        n0x, n0y = _spring(x - px[i, j - 1], y - py[i, j - 1], 0.0, l, l, kax)
+    if i + 1 < nx and j + 1 < ny:  # D[i+1, j+1]: spring (i, j) -> (i+1, j+1)
+        d1x, d1y = _spring(px[i + 1, j + 1] - x, py[i + 1, j + 1] - y, l, l, ld, kdg)
+    if i > 0 and j > 0:  # D[i, j]: spring (i-1, j-1) -> (i, j)
+        d0x, d0y = _spring(x - px[i - 1, j - 1], y - py[i - 1, j - 1], l, l, ld, kdg)
+    if i + 1 < nx and j > 0:  # A[i+1, j]: spring (i, j) -> (i+1, j-1)
+        a1x, a1y = _spring(px[i + 1, j - 1] - x, py[i + 1, j - 1] - y, l, -l, ld, kdg)
+    if i > 0 and j + 1 < ny:  # A[i, j+1]: spring (i-1, j+1) -> (i, j)
+        a0x, a0y = _spring(x - px[i - 1, j + 1], y - py[i - 1, j + 1], l, -l, ld, kdg)
+    return (e1x - e0x + n1x - n0x + d1x - d0x + a1x - a0x,
+            e1y - e0y + n1y - n0y + d1y - d0y + a1y - a0y)
+
+
+@nb.njit(inline="always", **_OPTS)
+def _block_damping(qx, qy, i, j, nx, ny, gmr):
+    """Relative damping force on block (i, j): exactly _pair_sum of the damping bond arrays."""
+    e1x = e1y = e0x = e0y = n1x = n1y = n0x = n0y = 0.0
+    d1x = d1y = d0x = d0y = a1x = a1y = a0x = a0y = 0.0
+    x = qx[i, j]
+    y = qy[i, j]
+    if i + 1 < nx:
+        e1x = gmr * (qx[i + 1, j] - x)
+        e1y = gmr * (qy[i + 1, j] - y)
+    if i > 0:
+        e0x = gmr * (x - qx[i - 1, j])
+        e0y = gmr * (y - qy[i - 1, j])
+    if j + 1 < ny:
+        n1x = gmr * (qx[i, j + 1] - x)
+        n1y = gmr * (qy[i, j + 1] - y)
+    if j > 0:
+        n0x = gmr * (x - qx[i, j - 1])
+        n0y = gmr * (y - qy[i, j - 1])
+    if i + 1 < nx and j + 1 < ny:
+        d1x = gmr * (qx[i + 1, j + 1] - x)
+        d1y = gmr * (qy[i + 1, j + 1] - y)
+    if i > 0 and j > 0:
+        d0x = gmr * (x - qx[i - 1, j - 1])
+        d0y = gmr * (y - qy[i - 1, j - 1])
+    if i + 1 < nx and j > 0:
+        a1x = gmr * (qx[i + 1, j - 1] - x)
+        a1y = gmr * (qy[i + 1, j - 1] - y)
+    if i > 0 and j + 1 < ny:
+        a0x = gmr * (x - qx[i - 1, j + 1])
+        a0y = gmr * (y - qy[i - 1, j + 1])
+    return (e1x - e0x + n1x - n0x + d1x - d0x + a1x - a0x,
+            e1y - e0y + n1y - n0y + d1y - d0y + a1y - a0y)
+
+
+@nb.njit(inline="always", **_OPTS)
+def _sparse_force(px, py, qx, qy, i, j, t, nx, ny, l, kax, kdg, gmr, relative, Ks, Vx, Vy):
+    """(F, F_mot) of block (i, j) at a stage: the forces of _accelerations, for one block."""
+    ex, ey = _block_elastic(px, py, i, j, nx, ny, l, kax, kdg)
+    mx, my = motor_force(ex, ey, px[i, j], py[i, j], t, Ks, Vx, Vy)
+    fx = mx
+    fy = my
+    if relative:
+        dx, dy = _block_damping(qx, qy, i, j, nx, ny, gmr)
+        fx += dx
+        fy += dy
+    return fx, fy, mx, my
+
+
+@nb.njit(**_OPTS)
+def _sparse_rk4(mi, mj, nm, ux, uy, vx, vy, fmx, fmy, t, h, l, kax, kdg, gmr, gma, relative, inv_m,
+                Ks, Vx, Vy, fric, moving, hold, kx, ky, dux, duy, dvx, dvy, pax, pay, qax, qay,
+                pbx, pby, qbx, qby):
+    """The four RK4 stages for the ``nm`` moving blocks (mi[k], mj[k]); the same operations as
+    the dense passes, block by block. Leaves the new state in the stage-4 buffers (pax, qax)."""
+    nx, ny = ux.shape
+    h2 = 0.5 * h
+    # stage 1, from the F_mot of the step start
+    for k in range(nm):
+        i = mi[k]
+        j = mj[k]
+        mx = fmx[i, j]
+        my = fmy[i, j]
+        fx = mx
+        fy = my
+        if relative:
+            dx, dy = _block_damping(vx, vy, i, j, nx, ny, gmr)
+            fx += dx
+            fy += dy
+        _accelerate(fx, fy, mx, my, vx, vy, vx, vy, i, j, gma, inv_m, fric, moving, kx, ky)
+    for k in range(nm):
+        i = mi[k]
+        j = mj[k]
+        kv = vx[i, j]
+        dux[i, j] = kv
+        dvx[i, j] = kx[i, j]
+        pax[i, j] = ux[i, j] + h2 * kv
+        qax[i, j] = vx[i, j] + h2 * kx[i, j]
+        kv = vy[i, j]
+        duy[i, j] = kv
+        dvy[i, j] = ky[i, j]
+        pay[i, j] = uy[i, j] + h2 * kv
+        qay[i, j] = vy[i, j] + h2 * ky[i, j]
+    # stages 2 and 3: accelerations at one buffer, next stage point into the other
+    for stage in range(2):
+        c = h2 if stage == 0 else h
+        for k in range(nm):
+            i = mi[k]
+            j = mj[k]
+            if stage == 0:
+                fx, fy, mx, my = _sparse_force(pax, pay, qax, qay, i, j, t + h2, nx, ny, l, kax, kdg,
+                                               gmr, relative, Ks, Vx, Vy)
+                if hold:
+                    _accelerate(fx, fy, mx, my, qax, qay, vx, vy, i, j, gma, inv_m, fric, moving, kx, ky)
+                else:
+                    _accelerate(fx, fy, mx, my, qax, qay, qax, qay, i, j, gma, inv_m, fric, moving, kx, ky)
+            else:
+                fx, fy, mx, my = _sparse_force(pbx, pby, qbx, qby, i, j, t + h2, nx, ny, l, kax, kdg,
+                                               gmr, relative, Ks, Vx, Vy)
+                if hold:
+                    _accelerate(fx, fy, mx, my, qbx, qby, vx, vy, i, j, gma, inv_m, fric, moving, kx, ky)
+                else:
+                    _accelerate(fx, fy, mx, my, qbx, qby, qbx, qby, i, j, gma, inv_m, fric, moving, kx, ky)
+        for k in range(nm):
+            i = mi[k]
+            j = mj[k]
+            if stage == 0:
+                kvx = qax[i, j]
+                kvy = qay[i, j]
+            else:
+                kvx = qbx[i, j]
+                kvy = qby[i, j]
+            dux[i, j] += 2.0 * kvx
+            dvx[i, j] += 2.0 * kx[i, j]
+            duy[i, j] += 2.0 * kvy
+            dvy[i, j] += 2.0 * ky[i, j]
+            if stage == 0:
+                pbx[i, j] = ux[i, j] + c * kvx
+                qbx[i, j] = vx[i, j] + c * kx[i, j]
+                pby[i, j] = uy[i, j] + c * kvy
+                qby[i, j] = vy[i, j] + c * ky[i, j]
+            else:
+                pax[i, j] = ux[i, j] + c * kvx
+                qax[i, j] = vx[i, j] + c * kx[i, j]
+                pay[i, j] = uy[i, j] + c * kvy
+                qay[i, j] = vy[i, j] + c * ky[i, j]
+    # stage 4 accelerations (the state update is _sparse_finish)
+    for k in range(nm):
+        i = mi[k]
+        j = mj[k]
+        fx, fy, mx, my = _sparse_force(pax, pay, qax, qay, i, j, t + h, nx, ny, l, kax, kdg, gmr,
+                                       relative, Ks, Vx, Vy)
+        if hold:
+            _accelerate(fx, fy, mx, my, qax, qay, vx, vy, i, j, gma, inv_m, fric, moving, kx, ky)
+        else:
+            _accelerate(fx, fy, mx, my, qax, qay, qax, qay, i, j, gma, inv_m, fric, moving, kx, ky)
+
+
+@nb.njit(**_OPTS)
+def _sparse_after(mi, mj, nm, ux, uy, vx, vy, pax, pay, qax, qay, pbx, pby, qbx, qby, fel_x, fel_y,
+                  l, kax, kdg):
+    """After the state update: restore the sparse-mode invariant for the blocks that moved and
+    recompute the elastic force of each of them and of their neighbours."""
+    nx, ny = ux.shape
+    for k in range(nm):
+        i = mi[k]
+        j = mj[k]
+        pax[i, j] = ux[i, j]
+        pay[i, j] = uy[i, j]
+        pbx[i, j] = ux[i, j]
+        pby[i, j] = uy[i, j]
+        qax[i, j] = vx[i, j]
+        qay[i, j] = vy[i, j]
+        qbx[i, j] = vx[i, j]
+        qby[i, j] = vy[i, j]
+    for k in range(nm):
+        for di in range(-1, 2):
+            i = mi[k] + di
+            if i < 0 or i >= nx:
+                continue
+            for dj in range(-1, 2):
+                j = mj[k] + dj
+                if 0 <= j < ny:
+                    fel_x[i, j], fel_y[i, j] = _block_elastic(ux, uy, i, j, nx, ny, l, kax, kdg)
+
+
+@nb.njit(**_OPTS)
+def _finish_list(mi, mj, nm, ux, uy, vx, vy, dux, duy, dvx, dvy, k4ux, k4uy, k4x, k4y, h6, contact,
+                 slipping, draws, mu_s, mu_d, fn, thr, fric, seed, redraw, ms_mean, ms_sd, md_mean,
+                 md_sd):
+    """_finish for the listed blocks only; returns the number still slipping."""
+    nslip = 0
+    for k in range(nm):
+        nslip += _finish_block(mi[k], mj[k], ux, uy, vx, vy, dux, duy, dvx, dvy, k4ux, k4uy, k4x, k4y,
+                               h6, contact, slipping, draws, mu_s, mu_d, fn, thr, fric, seed, redraw,
+                               ms_mean, ms_sd, md_mean, md_sd)
+    return nslip
 
 
 def _advance(
@@ -311,7 +548,7 @@ def _advance(
     contact, fn,
     # constants
     l, kax, kdg, Ks, Vx, Vy, mass, gamma, relative, h, F_N, seed, redraw,
-    ms_mean, ms_sd, md_mean, md_sd, n_contact, n_free, skip, hold,
+    ms_mean, ms_sd, md_mean, md_sd, n_contact, n_free, skip, hold, sparse_ok,
     # control
     n0, n_stop, stop_at_full, sps,
     # records
@@ -351,6 +588,11 @@ def _advance(
     qbx = np.empty((nx, ny))
     qby = np.empty((nx, ny))
     moving = np.zeros((nx, ny), np.int8)
+    fel_x = np.zeros((nx, ny))  # sparse mode: elastic forces, kept up to date
+    fel_y = np.zeros((nx, ny))
+    mi = np.zeros(nx * ny, np.int64)  # sparse mode: the moving blocks of this step
+    mj = np.zeros(nx * ny, np.int64)
+    in_sparse = False
     row_f = np.zeros((nx, 4))
     row_i = np.zeros((nx, 2), np.int64)
     thr = mu_s * fn
@@ -380,10 +622,26 @@ def _advance(
                     istat[I_N_SKIPPED] += n_cross - n
                     n = n_cross
                     continue
+        # ---- mode: sparse while few blocks move (1 in 16 or fewer), dense otherwise ----
+        if sparse_ok and (istat[I_N_SLIP] + n_free) * 16 <= nx * ny:
+            if not in_sparse:
+                _elastic_forces(ux, uy, l, kax, kdg, fel_x, fel_y, B)
+                pax[:, :] = ux
+                pbx[:, :] = ux
+                pay[:, :] = uy
+                pby[:, :] = uy
+                qax[:, :] = vx
+                qbx[:, :] = vx
+                qay[:, :] = vy
+                qby[:, :] = vy
+                in_sparse = True
+        else:
+            in_sparse = False
         # ---- step start: F_mot, detachment, friction totals ----
-        _bonds(ux, uy, l, kax, kdg, *B)
-        _step_start(ux, uy, vx, vy, t, B, Ks, Vx, Vy, contact, slipping, ever, thr, fric, fmx, fmy,
-                    moving, row_f, row_i)
+        if not in_sparse:
+            _bonds(ux, uy, l, kax, kdg, *B)
+        _step_start(ux, uy, vx, vy, t, B, fel_x, fel_y, in_sparse, Ks, Vx, Vy, contact, slipping, ever,
+                    thr, fric, fmx, fmy, moving, row_f, row_i)
         ffx = 0.0
         ffy = 0.0
         ssx = 0.0
@@ -430,6 +688,26 @@ def _advance(
             rec_slip[k] = nslip / n_contact
             rec_ever[k] = never / n_contact
         # ---- RK4 over the moving blocks; stuck blocks stay where they are ----
+        if in_sparse:
+            nm = 0
+            for i in range(nx):
+                for j in range(ny):
+                    if moving[i, j]:
+                        mi[nm] = i
+                        mj[nm] = j
+                        nm += 1
+            _sparse_rk4(mi, mj, nm, ux, uy, vx, vy, fmx, fmy, t, h, l, kax, kdg, gmr, gma, relative,
+                        inv_m, Ks, Vx, Vy, fric, moving, hold, kx, ky, dux, duy, dvx, dvy,
+                        pax, pay, qax, qay, pbx, pby, qbx, qby)
+            istat[I_N_SLIP] = _finish_list(mi, mj, nm, ux, uy, vx, vy, dux, duy, dvx, dvy, qax, qay,
+                                           kx, ky, h6, contact, slipping, draws, mu_s, mu_d, fn, thr,
+                                           fric, seed, redraw, ms_mean, ms_sd, md_mean, md_sd)
+            _sparse_after(mi, mj, nm, ux, uy, vx, vy, pax, pay, qax, qay, pbx, pby, qbx, qby,
+                          fel_x, fel_y, l, kax, kdg)
+            n += 1
+            if full_now and stop_at_full:
+                break
+            continue
         if relative:
             _damping_bonds(vx, vy, gmr, *D)
         _accelerations_from_motor(fmx, fmy, vx, vy, gma, inv_m, fric, moving, kx, ky, D, relative)
