@@ -24,7 +24,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from .errors import SpringblockError
+from .errors import NumericalError, SpringblockError
 
 PROG = "springblock"
 
@@ -184,6 +184,16 @@ def cmd_run(args: argparse.Namespace) -> int:
                          checkpoint_path=checkpoint if args.checkpoint_every else None)
     except OSError as exc:
         raise SpringblockError(f"cannot write the checkpoint {checkpoint}: {exc.strerror or exc}") from None
+    except NumericalError as exc:
+        # keep what was computed up to the last good state, then report the failure
+        if exc.result is not None:
+            try:
+                exc.result.save(out / "partial.nc")
+            except OSError:
+                pass
+            else:
+                raise NumericalError(f"{exc} The run up to there is in {out / 'partial.nc'}.") from None
+        raise
 
     command = shlex.join([PROG, *args.argv])
     summary = result.summary()

@@ -169,7 +169,7 @@ class Run:
         if st.step >= stop:
             return st.step
         t0 = _time.perf_counter()
-        good = self.checkpoint_copy()
+        good = self._safety_copy()
         st.step = self._advance(
             st.ux, st.uy, st.vx, st.vy, st.slipping, st.ever, st.mu_s, st.mu_d, st.draws,
             self.contact, self.fn, *self._consts,
@@ -180,7 +180,7 @@ class Run:
         problem = self._numerical_problem()
         if problem:
             bad_step = st.step
-            self.restore(good)
+            self._restore_safety_copy(good)
             raise NumericalError(
                 f"{problem} between t = {good['step'] * self.params.time_step:.6g} s and "
                 f"t = {bad_step * self.params.time_step:.6g} s; the run is kept at the last good "
@@ -244,20 +244,24 @@ class Run:
                 "that springs are stretched beyond their spacing); check pressure, mu_s_mean and "
                 "youngs_modulus, or reduce time_step")
 
-    def checkpoint_copy(self) -> dict:
-        """A deep copy of :meth:`checkpoint` (the kernel modifies the arrays in place)."""
-        return {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self.checkpoint().items()}
+    def _safety_copy(self) -> dict:
+        """What a chunk of steps changes, copied before it runs: the state and the statistics.
+        The recorded series need no copy (a chunk only writes samples after its start), nor do
+        the snapshots (a slot written by a failed chunk is dropped on restore)."""
+        out = {k: getattr(self.state, k).copy() for k in self._STATE_ARRAYS}
+        out.update(step=self.state.step, n_end=self.n_end, istat=self.istat.copy(),
+                   fstat=self.fstat.copy(), snap_time=self.snap_time.copy())
+        return out
 
-    def restore(self, data: dict) -> None:
-        """Put the run back in the state of a :meth:`checkpoint_copy`."""
+    def _restore_safety_copy(self, good: dict) -> None:
         for k in self._STATE_ARRAYS:
-            getattr(self.state, k)[...] = data[f"state_{k}"]
-        self.state.step = int(data["step"])
-        for k in self.rec:
-            self.rec[k][...] = data[f"rec_{k}"]
-        for k in self._CHECKPOINT_ARRAYS:
-            getattr(self, k)[...] = data[k]
-        self.n_end = int(data["n_end"])
+            getattr(self.state, k)[...] = good[k]
+        self.state.step = good["step"]
+        self.n_end = good["n_end"]
+        self.istat[...] = good["istat"]
+        self.fstat[...] = good["fstat"]
+        changed = ~((self.snap_time == good["snap_time"]) | (np.isnan(self.snap_time) & np.isnan(good["snap_time"])))
+        self.snap_time[changed] = np.nan  # written during the failed chunk: not trustworthy
 
     # ----- checkpoint and restart -----
     _CHECKPOINT_ARRAYS = ("snaps", "snap_time", "istat", "fstat")

@@ -590,8 +590,8 @@ def _advance(
     moving = np.zeros((nx, ny), np.int8)
     fel_x = np.zeros((nx, ny))  # sparse mode: elastic forces, kept up to date
     fel_y = np.zeros((nx, ny))
-    mi = np.zeros(nx * ny, np.int64)  # sparse mode: the moving blocks of this step
-    mj = np.zeros(nx * ny, np.int64)
+    mi = np.zeros(nx * ny, np.int32)  # sparse mode: the moving blocks of this step
+    mj = np.zeros(nx * ny, np.int32)
     in_sparse = False
     row_f = np.zeros((nx, 4))
     row_i = np.zeros((nx, 2), np.int64)
