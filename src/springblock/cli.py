@@ -105,6 +105,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
                         "TOML value or a bare string, e.g. --set n=40 --set pressure='0.1 MPa' "
                         "--set surface.pattern=smooth (repeatable, applied in order)")
     p.add_argument("--seed", type=int, metavar="N", help="seed of the random friction coefficients")
+    p.add_argument("--threads", type=int, metavar="T",
+                   help="threads of the row-parallel kernel (default: 1 below 250 000 blocks, all "
+                        "cores above); results do not depend on it")
     p.add_argument("--checkpoint-every", type=_seconds, metavar="SECONDS",
                    help=f"save the whole run to DIR/{CHECKPOINT} every SECONDS of wall time "
                         "(removed when the run ends)")
@@ -178,7 +181,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"{PROG}: compiling kernels (first run only)...", file=sys.stderr, flush=True)
     progress = not (args.no_progress or args.quiet) and sys.stderr.isatty()
     if run is None:
-        run = Run(rc.params, contact)
+        run = Run(rc.params, contact, threads=args.threads)
     try:
         result = run.run(progress, checkpoint_every=args.checkpoint_every,
                          checkpoint_path=checkpoint if args.checkpoint_every else None)

@@ -28,9 +28,13 @@ from .surface import check_mask
 SNAPSHOT_FIELDS = ("ux", "uy", "vx", "vy", "fx", "fy", "slipping")
 PEAK_SLOT, FULL_SLOT = 0, 1
 
-# Meshes at least this large run the row-parallel kernel; smaller ones the serial one, for which
-# the cost of starting threads every pass would exceed the work.
-PARALLEL_MIN_BLOCKS = 4096
+# Meshes at least this large run the row-parallel kernel by default; smaller ones the serial one.
+# A dense step is 16 passes, each ending at a barrier: below ~1e5 blocks a pass is so short that
+# a thread descheduled by any other process on the machine stalls the whole step (measured: at
+# N = 120 on a loaded 2-core machine the parallel kernel was up to 10x slower than the serial
+# one, on an idle one 1.5-1.9x faster). Ask for threads explicitly to use them on smaller meshes;
+# ensembles and sweeps run single-threaded workers side by side instead.
+PARALLEL_MIN_BLOCKS = 250_000
 
 
 @dataclass
@@ -135,7 +139,7 @@ class Run:
         self.fstat[K.F_MU_PEAK] = -1.0
 
         if parallel is None:
-            parallel = contact.size >= PARALLEL_MIN_BLOCKS
+            parallel = contact.size >= PARALLEL_MIN_BLOCKS or (threads is not None and threads > 1)
         if threads is not None:
             top = numba.config.NUMBA_NUM_THREADS
             if isinstance(threads, bool) or not isinstance(threads, int) or not 1 <= threads <= top:
@@ -379,7 +383,8 @@ def simulate(params: Parameters, contact=None, *, progress: bool = False, parall
     progress:
         Show a progress bar (it appears only if the run lasts more than two seconds).
     parallel:
-        Use the row-parallel kernel; default: for meshes of at least 4096 blocks.
+        Use the row-parallel kernel; default: for meshes of at least 250 000 blocks, or when
+        ``threads`` is given.
     threads:
         Number of threads of the parallel kernel (default: Numba's, i.e. all cores).
     event_skip:

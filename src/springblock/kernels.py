@@ -160,14 +160,13 @@ def _accelerate(fx, fy, mx, my, qx, qy, wx, wy, i, j, gma, inv_m, fric, moving, 
     vy = qy[i, j]
     v0x = wx[i, j]
     v0y = wy[i, j]
-    sp = math.sqrt(vx * vx + vy * vy)
-    sp0 = math.sqrt(v0x * v0x + v0y * v0y)
-    fm = math.sqrt(mx * mx + my * my)
-    turned = sp0 > 0.0 and vx * v0x + vy * v0y <= 0.0
-    moving_v = sp > 0.0
+    # Pick the direction first, then take one norm (the same value as the norm of the chosen
+    # vector taken alone): selects only, so that the row loop vectorises.
+    turned = (v0x * v0x + v0y * v0y > 0.0) & (vx * v0x + vy * v0y <= 0.0)
+    moving_v = vx * vx + vy * vy > 0.0
     dx = v0x if turned else (vx if moving_v else mx)
     dy = v0y if turned else (vy if moving_v else my)
-    dn = sp0 if turned else (sp if moving_v else fm)
+    dn = math.sqrt(dx * dx + dy * dy)
     f = fric[i, j] / dn if dn > 0.0 else 0.0
     a1 = (fx - f * dx - gma * vx) * inv_m
     a2 = (fy - f * dy - gma * vy) * inv_m
@@ -613,8 +612,16 @@ def _advance(
             if ks < snap_steps.shape[0] and snap_steps[ks] < n_next:
                 n_next = snap_steps[ks]
             if n_next > n:
-                _elastic_forces(ux, uy, l, kax, kdg, fmx, fmy, B)
-                n_cross = _first_crossing(ux, uy, thr, contact, n, n_next, h, Ks, Vx, Vy, fmx, fmy, row_i)
+                if in_sparse:
+                    # the elastic forces are up to date already; one thread is enough
+                    fmx[:, :] = fel_x
+                    fmy[:, :] = fel_y
+                    n_cross = _first_crossing_serial(ux, uy, thr, contact, n, n_next, h, Ks, Vx, Vy,
+                                                     fmx, fmy, row_i)
+                else:
+                    _elastic_forces(ux, uy, l, kax, kdg, fmx, fmy, B)
+                    n_cross = _first_crossing(ux, uy, thr, contact, n, n_next, h, Ks, Vx, Vy, fmx, fmy,
+                                              row_i)
                 if n_cross > n:
                     _skipped_observables(ux, uy, fmx, fmy, n, n_cross, h, Ks, Vx, Vy, F_N, n_contact,
                                          sps, rec_mu, rec_ffx, rec_ffy, rec_slx, rec_sly, rec_slip,
@@ -640,8 +647,13 @@ def _advance(
         # ---- step start: F_mot, detachment, friction totals ----
         if not in_sparse:
             _bonds(ux, uy, l, kax, kdg, *B)
-        _step_start(ux, uy, vx, vy, t, B, fel_x, fel_y, in_sparse, Ks, Vx, Vy, contact, slipping, ever,
-                    thr, fric, fmx, fmy, moving, row_f, row_i)
+        if in_sparse:
+            # a step of a few moving blocks is too short to share among threads
+            _step_start_serial(ux, uy, vx, vy, t, B, fel_x, fel_y, True, Ks, Vx, Vy, contact, slipping,
+                               ever, thr, fric, fmx, fmy, moving, row_f, row_i)
+        else:
+            _step_start(ux, uy, vx, vy, t, B, fel_x, fel_y, False, Ks, Vx, Vy, contact, slipping, ever,
+                        thr, fric, fmx, fmy, moving, row_f, row_i)
         ffx = 0.0
         ffy = 0.0
         ssx = 0.0
@@ -898,7 +910,9 @@ def _variant(func, extra_globals, suffix):
 def _build(parallel: bool) -> dict:
     suffix = "_parallel" if parallel else "_serial"
     jit = nb.njit(parallel=parallel, **_OPTS)
-    compiled: dict = {"_skipped_observables": nb.njit(**_OPTS)(_skipped_observables)}
+    compiled: dict = {"_skipped_observables": nb.njit(**_OPTS)(_skipped_observables),
+                      "_step_start_serial": nb.njit(**_OPTS)(_variant(_step_start, {}, suffix + "_1")),
+                      "_first_crossing_serial": nb.njit(**_OPTS)(_variant(_first_crossing, {}, suffix + "_1"))}
     # helpers that call other helpers are compiled after them
     for name in _HELPERS:
         compiled[name] = jit(_variant(globals()[name], compiled, suffix))
