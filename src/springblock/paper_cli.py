@@ -1,0 +1,166 @@
+"""The ``springblock paper`` command: every figure (and video) of the paper from one command.
+
+    springblock paper FIGURE [FIGURE ...] [--quick] [--out DIR] [--realisations R] [--workers W]
+                     [--seed N] [--size {tiny,quick,report,full}]
+    springblock paper all [...]        every figure, in the paper's order
+    springblock paper videos [...]     video1 .. video4
+    springblock paper --list
+
+Each figure writes into ``DIR/<figure>/``: ``<figure>.png`` (laid out like the paper's figure),
+``<figure>.nc`` and ``<figure>.csv`` (its data) and ``summary.txt`` (the numbers, mean ±
+standard error, that decide each claim of MODEL.md section 10). The realisations of every
+ensemble are kept in ``DIR/ensembles/`` and reused by any later figure that needs the same runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+import time
+from pathlib import Path
+
+from .errors import SpringblockError
+
+SIZE_HELP = ("tiny: smallest meshes (tests, seconds); quick: small meshes and 2-3 realisations (all figures "
+             "in minutes); report: the reduced sizes of docs/reproduction.md; full (default): the paper's "
+             "sizes, N = 120 for patterns, 10 realisations (hours)")
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    from .experiments import load_all
+
+    reg = load_all()
+    targets = ", ".join(list(reg) + ["all", "videos"])
+    p = subparsers.add_parser(
+        "paper", help="reproduce the paper's figures (data, PNG and a summary with the numbers)",
+        description="Reproduce figures of Costagliola, Bosia & Pugno (2018): each target writes its data "
+                    "(NetCDF, CSV), a PNG laid out like the paper's figure and summary.txt with the "
+                    "numbers (mean ± standard error over realisations) that decide each claim.",
+        epilog=f"targets: {targets}. Example: springblock paper fig5a --quick --out out/paper")
+    p.add_argument("targets", nargs="*", metavar="FIGURE", help="figure or video to make, 'all' or 'videos'")
+    p.add_argument("--quick", action="store_true",
+                   help="small meshes (N = 20-40, patterns scaled down where needed) and 2-3 realisations: "
+                        "every figure in about five minutes on two cores (same as --size quick)")
+    p.add_argument("--size", choices=("tiny", "quick", "report", "full"), default=None, help=SIZE_HELP)
+    p.add_argument("--out", metavar="DIR", type=Path, default=Path("out/paper"),
+                   help="output directory (default out/paper)")
+    p.add_argument("--realisations", type=_positive, metavar="R",
+                   help="realisations per ensemble (default: the figure's own, see summary.txt)")
+    p.add_argument("--workers", type=_positive, metavar="W",
+                   help="worker processes (default: one per core; 1 runs everything in this process)")
+    p.add_argument("--seed", type=int, default=None, metavar="N",
+                   help="base seed of the realisations (default 2018)")
+    p.add_argument("--list", action="store_true", help="list the targets and exit")
+    p.add_argument("--quiet", action="store_true", help="no progress messages (summaries are still printed)")
+    p.set_defaults(func=run)
+    return p
+
+
+def _positive(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        v = 0
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    return v
+
+
+def resolve_targets(names) -> list[str]:
+    from .experiments import figures, load_all, videos
+    from .errors import ConfigError
+
+    reg = load_all()
+    out: list[str] = []
+    for n in names:
+        key = n.strip().lower()
+        if key == "all":
+            chosen = figures()
+        elif key == "videos":
+            chosen = videos()
+        elif key in reg:
+            chosen = [key]
+        else:
+            import difflib
+
+            close = difflib.get_close_matches(key, list(reg) + ["all", "videos"], n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise ConfigError("paper", f"unknown target {n!r}{hint}; allowed: {', '.join(list(reg) + ['all', 'videos'])}")
+        out += [c for c in chosen if c not in out]
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    from .cli import UsageError
+    from .experiments import DEFAULT_BASE_SEED, Context, load_all
+
+    reg = load_all()
+    if args.list:
+        for name, e in reg.items():
+            print(f"{name:<8s} {e.title}")
+        return 0
+    if not args.targets:
+        raise UsageError("a target is required (a figure, 'all' or 'videos'; see 'springblock paper --list')")
+    size = args.size or ("quick" if args.quick else "full")
+    if args.quick and args.size not in (None, "quick"):
+        raise UsageError(f"--quick and --size {args.size} contradict each other")
+    targets = resolve_targets(args.targets)
+    command = shlex.join(["springblock", *getattr(args, "argv", ["paper", *args.targets])])
+    ctx = Context(args.out, size=size, realisations=args.realisations, workers=args.workers,
+                  base_seed=DEFAULT_BASE_SEED if args.seed is None else args.seed, quiet=args.quiet,
+                  command=command)
+    failures: list[str] = []
+    done = []
+    t_all = time.perf_counter()
+    try:
+        for name in targets:
+            t0 = time.perf_counter()
+            ctx.log(f"== {name}: {reg[name].title} (size '{size}')")
+            try:
+                out = reg[name].run(ctx)
+            except SpringblockError:
+                if len(targets) == 1:
+                    raise
+                failures.append(f"{name}: {sys.exc_info()[1]}")
+                continue
+            except ImportError as exc:
+                if len(targets) == 1:
+                    raise SpringblockError(f"{name}: {exc}") from None
+                failures.append(f"{name}: {exc}")
+                continue
+            dt = time.perf_counter() - t0
+            done.append((name, dt))
+            summary = Path(ctx.out_dir / name / "summary.txt")
+            if summary.exists():
+                print(summary.read_text().rstrip())
+            print(f"{name}: {len(out.files)} files in {ctx.out_dir / name}/ ({dt:.0f} s)")
+            print()
+    finally:
+        ctx.close()
+    total = time.perf_counter() - t_all
+    if len(targets) > 1:
+        _write_index(ctx, done, failures, total)
+    print(f"done: {len(done)} target(s) in {total:.0f} s ({ctx.runs_done} runs, {ctx.cached} ensembles reused)")
+    if failures:
+        for f in failures:
+            print(f"springblock: error: {f}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _write_index(ctx, done, failures, total) -> None:
+    from .config import write_text_atomic
+
+    parts = [f"springblock paper: {len(done)} target(s), size '{ctx.size}', base seed {ctx.base_seed}, "
+             f"{total:.0f} s", f"command: {ctx.command}", ""]
+    for name, dt in done:
+        s = ctx.out_dir / name / "summary.txt"
+        parts.append(f"#### {name} ({dt:.0f} s)")
+        parts.append(s.read_text().rstrip() if s.exists() else "(no summary)")
+        parts.append("")
+    if failures:
+        parts.append("failures:")
+        parts += [f"  {f}" for f in failures]
+    ctx.out_dir.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(ctx.out_dir / "summary.txt", "\n".join(parts) + "\n")

@@ -1,0 +1,211 @@
+"""Ensembles: statistics, normalisation, determinism across executors, files."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import springblock as sb
+from springblock.ensemble import (CSV_COLUMNS, EnsembleResult, Realisation, Stat, check_comparable, mean_sem,
+                                  ratio, read_csv, run_ensemble, run_ensembles)
+from springblock.errors import ConfigError
+from springblock.executors import LocalExecutor, SerialExecutor
+from springblock.tasks import RunSpec, realisation_seeds
+
+
+def tiny_spec(surface="transversal_grooves:n=2", **kw) -> RunSpec:
+    # A fast slider keeps the static phase short; two thousand kinetic steps define (mu_d)_M.
+    base = dict(nx=8, ny=8, slider_velocity=5e-3, kinetic_duration=2e-5, seed=11)
+    base.update(kw)
+    return RunSpec(sb.Parameters(**base), surface)
+
+
+def fake(seeds, mu_s, mu_d, spec=None) -> EnsembleResult:
+    spec = spec or tiny_spec()
+    reals = [Realisation(seed=s, run_key=f"k{s}", mu_s=a, mu_d=b,
+                         status_s="ok" if a is not None else "run too short: full detachment not reached",
+                         status_d="ok" if b is not None else "run too short: kinetic phase",
+                         mu=np.linspace(0, 1, 5 + k), slip=np.zeros(5 + k), sample_interval=1e-7)
+             for k, (s, a, b) in enumerate(zip(seeds, mu_s, mu_d))]
+    return EnsembleResult(spec=spec, base_seed=0, seeds=list(seeds), realisations=reals, case="fake")
+
+
+# ----- statistics -----
+
+def test_mean_sem_against_numpy():
+    x = [0.71, 0.74, 0.69, 0.80, 0.77]
+    m, s = mean_sem(x)
+    assert m == pytest.approx(np.mean(x))
+    assert s == pytest.approx(np.std(x, ddof=1) / np.sqrt(len(x)))
+    assert math.isnan(mean_sem([0.5])[1]) and mean_sem([0.5])[0] == 0.5
+    assert all(math.isnan(v) for v in mean_sem([]))
+
+
+def test_undefined_coefficient_is_excluded_and_reported():
+    e = fake([1, 2, 3, 4], [0.70, None, 0.74, 0.72], [0.50, 0.52, None, 0.51])
+    s, d = e.mu_s, e.mu_d
+    assert s.n == 3 and s.mean == pytest.approx(np.mean([0.70, 0.74, 0.72]))
+    assert s.sem == pytest.approx(np.std([0.70, 0.74, 0.72], ddof=1) / np.sqrt(3))
+    assert s.excluded == ((2, "run too short: full detachment not reached"),)
+    assert d.n == 3 and [seed for seed, _ in d.excluded] == [3]
+    text = e.summary()
+    assert "excluded from (mu_s)_M: seed 2" in text and "excluded from (mu_d)_M: seed 3" in text
+    assert "1 excluded" in s.format()
+    assert np.isnan(e.mu_s_values[1]) and not np.isnan(e.mu_s_values[0])
+
+
+def test_no_defined_value():
+    s = Stat.of([None, None], [5, 6], ["a", "b"])
+    assert s.n == 0 and math.isnan(s.mean) and len(s.excluded) == 2
+    assert "undefined" in s.format()
+
+
+def test_ratio_error_propagation_by_hand():
+    r = ratio((2.0, 0.1), (4.0, 0.2))
+    assert r.value == 0.5
+    assert r.sem == pytest.approx(0.5 * math.sqrt(0.05 ** 2 + 0.05 ** 2))
+    r = ratio((3.0, 0.3), (2.0, 0.0))
+    assert r.value == 1.5 and r.sem == pytest.approx(0.15)
+    assert math.isnan(ratio((1.0, 0.1), (0.0, 0.1)).value)
+
+
+def test_normalised_by_smooth_ensemble():
+    seeds = [1, 2, 3]
+    pat = fake(seeds, [0.6, 0.62, 0.64], [0.55, 0.56, 0.57])
+    smo = fake(seeds, [0.78, 0.80, 0.82], [0.50, 0.50, 0.50], spec=tiny_spec("smooth"))
+    r = pat.normalised(smo, "mu_s")
+    m1, s1 = mean_sem([0.6, 0.62, 0.64])
+    m2, s2 = mean_sem([0.78, 0.80, 0.82])
+    assert r.value == pytest.approx(m1 / m2)
+    assert r.sem == pytest.approx(m1 / m2 * math.hypot(s1 / m1, s2 / m2))
+    rd = pat.normalised(smo, "mu_d")
+    assert rd.value == pytest.approx(0.56 / 0.5) and rd.sem == pytest.approx(0.56 / 0.5 * (0.01 / np.sqrt(3)) / 0.56)
+
+
+def test_normalisation_needs_same_mesh_and_seeds():
+    a = fake([1, 2], [0.6, 0.7], [0.5, 0.5])
+    with pytest.raises(ConfigError, match="realisations"):
+        check_comparable(a, fake([1, 3], [0.6, 0.7], [0.5, 0.5]))
+    with pytest.raises(ConfigError, match="mesh"):
+        check_comparable(a, fake([1, 2], [0.6, 0.7], [0.5, 0.5], spec=tiny_spec(nx=10)))
+
+
+# ----- running -----
+
+@pytest.fixture(scope="module")
+def serial():
+    return run_ensemble(tiny_spec(), 3, executor=SerialExecutor())
+
+
+def test_seeds_and_order(serial):
+    assert serial.seeds == realisation_seeds(11, 3)
+    assert [r.seed for r in serial.realisations] == serial.seeds
+    assert serial.mu_s.n == 3 and serial.mu_d.n == 3
+    assert len(set(serial.mu_s_values)) == 3  # new coefficients each realisation
+
+
+def test_same_base_seed_same_results_across_executors(serial):
+    ex = LocalExecutor(2)
+    try:
+        local = run_ensemble(tiny_spec(), 3, executor=ex)
+        other = run_ensemble(tiny_spec(), 3, base_seed=12, executor=ex)
+    finally:
+        ex.close()
+    assert local.seeds == serial.seeds
+    assert np.array_equal(local.mu_s_values, serial.mu_s_values)
+    assert np.array_equal(local.mu_d_values, serial.mu_d_values)
+    assert np.array_equal(local.padded("mu"), serial.padded("mu"), equal_nan=True)
+    assert np.array_equal(local.padded("slip"), serial.padded("slip"), equal_nan=True)
+    assert other.seeds != serial.seeds
+    assert not np.array_equal(other.mu_s_values, serial.mu_s_values)
+
+
+def test_batch_shares_realisations():
+    class Recording(SerialExecutor):
+        def imap(self, fn, items):
+            items = list(items)
+            self.seen = [i.params.seed for i in items]
+            return super().imap(fn, items)
+
+    ex = Recording()
+    a, b = run_ensembles([tiny_spec("smooth"), tiny_spec()], 2, base_seed=5, executor=ex)
+    assert a.seeds == b.seeds == realisation_seeds(5, 2)
+    assert ex.seen == a.seeds + b.seeds
+    a.normalised(a, "mu_s")  # comparable with itself
+    assert b.normalised(a, "mu_s").value == pytest.approx(b.mu_s.mean / a.mu_s.mean)
+
+
+def test_failed_task_is_recorded_not_averaged():
+    class Flaky(SerialExecutor):
+        def imap(self, fn, items):
+            for i, out in super().imap(fn, items):
+                yield i, (RuntimeError("worker exploded") if i == 1 else out)
+
+    e = run_ensemble(tiny_spec(), 3, executor=Flaky())
+    assert e.mu_s.n == 2
+    (seed, why), = e.mu_s.excluded
+    assert seed == e.seeds[1] and "worker exploded" in why
+
+
+# ----- files -----
+
+def test_netcdf_and_csv_round_trip(serial, tmp_path):
+    path = serial.save(tmp_path / "ens.nc")
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        assert ds.sizes["realisation"] == 3
+        assert ds["mu"].dims == ("realisation", "time")
+        assert ds["mu"].attrs["units"] == "1" and ds["time"].attrs["units"] == "s"
+        assert ds.attrs["base_seed"] == 11 and ds.attrs["realisations"] == 3
+        assert "springblock_version" in ds.attrs and "param_pressure_units" in ds.attrs
+        assert list(ds["seed"].values) == serial.seeds
+        T = ds.sizes["time"]
+        assert T == max(len(r.mu) for r in serial.realisations)
+    back = EnsembleResult.load(path)
+    assert back.spec.key() == serial.spec.key() and back.seeds == serial.seeds
+    assert np.array_equal(back.mu_s_values, serial.mu_s_values)
+    assert np.array_equal(back.padded("mu"), serial.padded("mu"), equal_nan=True)
+    assert back.mu_s == serial.mu_s and back.mu_d == serial.mu_d
+    assert [r.status_s for r in back.realisations] == [r.status_s for r in serial.realisations]
+
+    csv_path = serial.save_csv(tmp_path / "ens.csv")
+    header = csv_path.read_text().splitlines()[0].split(",")
+    assert tuple(header) == CSV_COLUMNS
+    rows = read_csv(csv_path)
+    assert [r["seed"] for r in rows] == serial.seeds
+    assert [r["mu_s"] for r in rows] == list(serial.mu_s_values)
+    assert all(r["pattern"] == "transversal_grooves" and r["sizes"] == "n_g=2;n_p=2" for r in rows)
+    assert all(r["nx"] == 8 and r["sliding_angle_deg"] == 0.0 for r in rows)
+    assert [r["run_key"] for r in rows] == [tiny_spec().with_seed(s).key() for s in serial.seeds]
+
+
+def test_padding_with_nan(tmp_path):
+    e = fake([1, 2, 3], [0.7, 0.7, 0.7], [0.5, 0.5, 0.5])
+    mu = e.padded("mu")
+    assert mu.shape == (3, 7)
+    assert np.isnan(mu[0, 5:]).all() and not np.isnan(mu[2]).any()
+    back = EnsembleResult.load(e.save(tmp_path / "f.nc"))
+    assert [len(r.mu) for r in back.realisations] == [5, 6, 7]
+    csv_rows = read_csv(write := e.save_csv(tmp_path / "f.csv"))
+    assert write.exists() and len(csv_rows) == 3
+
+
+def test_bad_realisations():
+    with pytest.raises(ConfigError):
+        run_ensemble(tiny_spec(), 0, executor=SerialExecutor())
+
+
+def test_late_kinetic_statistics():
+    e = fake([1, 2], [0.7, 0.7], [0.5, 0.5])
+    mus = [np.array([0, .2, .4, .8, .3, .5, .6, .4, .5, .7]), np.arange(10) / 10.0]
+    for r, mu in zip(e.realisations, mus):
+        r.mu, r.slip, r.t_full = mu, mu / 2, 2e-7
+    sd, mx = e.late_kinetic()
+    # kinetic phase from sample 2 (t_full / 1e-7); its second half from sample 2 + 8 // 2 = 6
+    assert sd.mean == pytest.approx(np.mean([np.std(m[6:]) for m in mus]))
+    assert mx.mean == pytest.approx(np.mean([np.max(m[6:]) / 2 for m in mus]))
+    e.realisations[1].t_full = None
+    sd, _ = e.late_kinetic()
+    assert sd.n == 1 and [s for s, _ in sd.excluded] == [2]

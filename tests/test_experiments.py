@@ -1,0 +1,178 @@
+"""Every paper recipe runs at size 'tiny' and its files open; the command line; caching; videos."""
+
+from __future__ import annotations
+
+import sys
+import types
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from springblock import cli
+from springblock.experiments import Context, figures, load_all, videos
+from springblock.experiments.fig2 import cluster_shape, clusters, front_shape
+from springblock.experiments.fig4 import edge_masks
+from springblock.experiments.fig7 import scaled
+
+PNG = b"\x89PNG\r\n\x1a\n"
+FIGURES = ["fig1a", "fig1aa", "fig1b", "fig2", "fig4", "fig5a", "fig5b", "fig7a", "fig7b", "fig9"]
+
+
+def test_registry_has_every_target():
+    reg = load_all()
+    assert figures() == FIGURES
+    assert videos() == ["video1", "video2", "video3", "video4"]
+    assert set(reg) == set(FIGURES) | {"video1", "video2", "video3", "video4"}
+
+
+@pytest.fixture(scope="module")
+def made(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper")
+    ctx = Context(out, size="tiny", workers=2, quiet=True, command="test")
+    reg = load_all()
+    results = {}
+    runs = {}
+    try:
+        for name in FIGURES:
+            before = ctx.runs_done
+            results[name] = reg[name].run(ctx)
+            runs[name] = ctx.runs_done - before
+    finally:
+        ctx.close()
+    return out, results, runs
+
+
+@pytest.mark.parametrize("name", FIGURES)
+def test_recipe_files_open(made, name):
+    out, results, _ = made
+    res = results[name]
+    d = out / name
+    png = d / f"{name}.png"
+    assert png.read_bytes()[:8] == PNG
+    from PIL import Image
+
+    with Image.open(png) as im:
+        assert im.size[0] > 400 and im.size[1] > 300
+    with xr.open_dataset(d / f"{name}.nc", engine="h5netcdf") as ds:
+        assert len(ds.data_vars) > 0
+    assert (d / f"{name}.csv").read_text().count("\n") >= 2
+    summary = (d / "summary.txt").read_text()
+    assert summary.startswith(f"{name}:")
+    assert "size 'tiny'" in summary and "claims of MODEL.md section 10" in summary
+    assert "=>" in summary and any(ch.isdigit() for ch in summary)
+    assert res.checks and all(c.verdict for c in res.checks)
+    assert all(p.exists() for p in res.files)
+
+
+@pytest.mark.parametrize("name", ["fig1a", "fig1aa", "fig1b", "fig5a", "fig5b", "fig7a", "fig7b", "fig9"])
+def test_ensemble_figures_have_mean_and_error(made, name):
+    out, _, _ = made
+    summary = (out / name / "summary.txt").read_text()
+    assert "±" in summary
+    with xr.open_dataset(out / name / f"{name}.nc", engine="h5netcdf") as ds:
+        assert ds["mu_s"].dims == ("case", "realisation")
+        assert np.isfinite(ds["mu_s_mean"].values).all()
+        assert (ds["mu_s_sem"].values > 0).all()
+
+
+def test_normalised_values_in_data(made):
+    out, _, _ = made
+    with xr.open_dataset(out / "fig5a" / "fig5a.nc", engine="h5netcdf") as ds:
+        cases = list(ds["case"].values)
+        assert "smooth" in cases
+        k = cases.index("transversal_grooves n_g=1")
+        m = ds["mu_s_mean"].values
+        assert ds["mu_s_normalised"].values[k] == pytest.approx(m[k] / m[cases.index("smooth")])
+        assert np.isnan(ds["mu_s_normalised"].values[cases.index("smooth")])
+
+
+def test_fig5b_reuses_fig5a_runs(made):
+    _, _, runs = made
+    assert runs["fig5a"] > 0 and runs["fig5b"] == 0
+
+
+def test_fig2_second_run_identical(made):
+    out, _, _ = made
+    text = (out / "fig2" / "summary.txt").read_text()
+    assert "second run identical to the first" in text and ": yes;" in text
+    with xr.open_dataset(out / "fig2" / "fig2.nc", engine="h5netcdf") as ds:
+        assert "deformation" in ds and ds.sizes["snapshot"] >= 5
+
+
+def test_fig4_before_motion(made):
+    out, _, _ = made
+    with xr.open_dataset(out / "fig4" / "fig4.nc", engine="h5netcdf") as ds:
+        assert ds.attrs["before_motion"] == 1
+        sx = ds["sigma_x_normalised"].values
+        c = ds["contact"].values.astype(bool)
+        _, interior = edge_masks(c)
+        if interior.any():
+            assert np.allclose(sx[interior], 1.0, atol=1e-9)  # blocks far from the cavities read 1
+
+
+def test_command_line(made, capsys):
+    out, _, _ = made
+    # every ensemble of fig9 is in the cache: the command only reads and redraws
+    assert cli.main(["paper", "fig9", "--size", "tiny", "--out", str(out), "--workers", "1", "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "fig9: rectangular pillars" in text and "0 runs" in text
+    assert cli.main(["paper", "--list"]) == 0
+    assert "fig7b" in capsys.readouterr().out
+
+
+def test_command_line_errors(capsys, tmp_path):
+    assert cli.main(["paper", "fig6", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "unknown target 'fig6'" in err
+    assert cli.main(["paper", "--out", str(tmp_path)]) == 2
+    assert cli.main(["paper", "fig1a", "--quick", "--size", "full", "--out", str(tmp_path)]) == 2
+    assert cli.main(["paper", "fig1a", "--realisations", "0"]) == 2
+
+
+def test_video_target_calls_movie_lazily(monkeypatch, tmp_path):
+    calls = []
+
+    def paper_video(name, out_dir, quick):
+        calls.append((name, str(out_dir), quick))
+        p = tmp_path / f"{name}.mp4"
+        p.write_bytes(b"")
+        return [p]
+
+    monkeypatch.setitem(sys.modules, "springblock.movie", types.SimpleNamespace(paper_video=paper_video))
+    ctx = Context(tmp_path, size="quick", workers=1, quiet=True)
+    res = load_all()["video3"].run(ctx)
+    assert calls == [("video3", str(tmp_path / "video3"), True)]
+    assert res.files == [tmp_path / "video3.mp4"]
+
+
+def test_helpers():
+    assert scaled("s6_10_4", 2) == "s3_5_2" and scaled("s20_4_16", 2) == "s10_2_8"
+    with pytest.raises(ValueError):
+        scaled("s6_5_4", 2)
+    m = np.zeros((9, 7), bool)
+    m[1:4, 2:4] = True
+    m[6, 6] = True
+    lab = clusters(m)
+    assert lab.max() == 2
+    s = cluster_shape(m, (2, 2))
+    assert s["size"] == 6 and s["extent_x"] == 3 and s["extent_y"] == 2 and s["aspect"] > 1
+    f = front_shape(m, min_size=5)
+    assert f["n"] == 1 and f["blocks"] == 6 and f["aspect"] > 1 and f["largest_extent"] == (3, 2)
+    assert front_shape(m)["n"] == 0  # too small
+    contact = np.ones((8, 8), bool)
+    contact[3:5, 3:5] = False
+    edge, interior = edge_masks(contact)
+    assert edge.sum() == 8 and not interior[2, 3] and interior[0, 0]
+
+
+def test_context_validation(tmp_path):
+    from springblock.errors import ConfigError
+
+    with pytest.raises(ConfigError):
+        Context(tmp_path, size="huge")
+    with pytest.raises(ConfigError):
+        Context(tmp_path, realisations=0)
+    ctx = Context(tmp_path, size="report", realisations=7)
+    assert ctx.R(tiny=1, quick=2, report=3, full=4) == 7
+    assert ctx.pick(tiny=1, quick=2, report=3, full=4) == 3
