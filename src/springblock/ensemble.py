@@ -39,7 +39,7 @@ import numpy as np
 import xarray as xr
 
 from . import surface as _surface
-from .errors import ConfigError, SpringblockError
+from .errors import ConfigError
 from .params import Parameters
 from .tasks import RunSpec, realisation_seeds
 
@@ -434,15 +434,9 @@ class EnsembleResult:
 
     @classmethod
     def load(cls, path: str | Path) -> "EnsembleResult":
-        path = Path(path)
-        try:
-            with xr.open_dataset(path, engine="h5netcdf") as ds:
-                ds.load()
-                return cls.from_dataset(ds)
-        except FileNotFoundError:
-            raise SpringblockError(f"{path}: no such ensemble file") from None
-        except (OSError, ValueError, KeyError) as exc:
-            raise SpringblockError(f"{path}: not a readable springblock ensemble ({exc})") from None
+        from .result import read_netcdf
+
+        return read_netcdf(path, cls.from_dataset, "ensemble")
 
     def csv_rows(self) -> list[dict[str, Any]]:
         """One row per realisation (see :data:`CSV_COLUMNS`)."""

@@ -540,7 +540,7 @@ def _finish_list(mi, mj, nm, ux, uy, vx, vy, dux, duy, dvx, dvy, k4ux, k4uy, k4x
     return nslip
 
 
-def _advance(
+def _advance(  # noqa: F821 (the helpers it calls are injected by _build, serial or parallel)
     # state (modified in place)
     ux, uy, vx, vy, slipping, ever, mu_s, mu_d, draws,
     # constant per-block data

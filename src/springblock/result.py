@@ -194,15 +194,21 @@ class Result:
 
     @classmethod
     def load(cls, path: str | Path) -> "Result":
-        path = Path(path)
-        try:
-            with xr.open_dataset(path, engine="h5netcdf") as ds:
-                ds.load()
-                return cls.from_dataset(ds)
-        except FileNotFoundError:
-            raise SpringblockError(f"{path}: no such result file") from None
-        except (OSError, ValueError, KeyError) as exc:
-            raise SpringblockError(f"{path}: not a readable springblock result ({exc})") from None
+        return read_netcdf(path, cls.from_dataset, "result")
+
+
+def read_netcdf(path: str | Path, build, what: str):
+    """Open a NetCDF file written by springblock and return ``build(dataset)``; a missing,
+    truncated or foreign file is a SpringblockError naming it (``what``: "result", ...)."""
+    path = Path(path)
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            ds.load()
+            return build(ds)
+    except FileNotFoundError:
+        raise SpringblockError(f"{path}: no such {what} file") from None
+    except (OSError, ValueError, KeyError) as exc:
+        raise SpringblockError(f"{path}: not a readable springblock {what} ({exc})") from None
 
 
 def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
