@@ -105,7 +105,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
                         "TOML value or a bare string, e.g. --set n=40 --set pressure='0.1 MPa' "
                         "--set surface.pattern=smooth (repeatable, applied in order)")
     p.add_argument("--seed", type=int, metavar="N", help="seed of the random friction coefficients")
-    p.add_argument("--threads", type=int, metavar="T",
+    p.add_argument("--threads", type=int_at_least(1), metavar="T",
                    help="threads of the row-parallel kernel (default: 1 below 250 000 blocks, all "
                         "cores above); results do not depend on it")
     p.add_argument("--checkpoint-every", type=_seconds, metavar="SECONDS",
@@ -122,6 +122,21 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 CHECKPOINT = "checkpoint.npz"
+
+
+def int_at_least(low: int):
+    """An argparse type: an integer >= ``low``, refused otherwise with the allowed range."""
+
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {low}, got {text!r}") from None
+        if n < low:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {low}, got {text!r}")
+        return n
+
+    return parse
 
 
 def _seconds(text: str) -> float:

@@ -20,6 +20,7 @@ import sys
 import time
 from pathlib import Path
 
+from .cli import int_at_least
 from .errors import SpringblockError
 
 SIZE_HELP = ("tiny: smallest meshes (tests, seconds); quick: small meshes and 2-3 realisations (all figures "
@@ -45,9 +46,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--size", choices=("tiny", "quick", "report", "full"), default=None, help=SIZE_HELP)
     p.add_argument("--out", metavar="DIR", type=Path, default=Path("out/paper"),
                    help="output directory (default out/paper)")
-    p.add_argument("--realisations", type=_positive, metavar="R",
+    p.add_argument("--realisations", type=int_at_least(1), metavar="R",
                    help="realisations per ensemble (default: the figure's own, see summary.txt)")
-    p.add_argument("--workers", type=_positive, metavar="W",
+    p.add_argument("--workers", type=int_at_least(1), metavar="W",
                    help="worker processes (default: one per core; 1 runs everything in this process)")
     p.add_argument("--seed", type=int, default=None, metavar="N",
                    help="base seed of the realisations (default 2018)")
@@ -55,16 +56,6 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress messages (summaries are still printed)")
     p.set_defaults(func=run)
     return p
-
-
-def _positive(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        v = 0
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
-    return v
 
 
 def resolve_targets(names) -> list[str]:

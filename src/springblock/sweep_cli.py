@@ -14,28 +14,9 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from .cli import int_at_least
 
 PROG = "springblock"
-
-
-def _positive_int(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
-    return n
-
-
-def _count(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if n < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
-    return n
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -57,12 +38,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("store_arg", nargs="?", metavar="STORE", help=argparse.SUPPRESS)
     p.add_argument("--out", metavar="STORE", type=Path, help="the store folder (created if missing)")
     ex = p.add_mutually_exclusive_group()
-    ex.add_argument("--workers", type=_positive_int, metavar="N",
+    ex.add_argument("--workers", type=int_at_least(1), metavar="N",
                     help="processes of the local pool (default: one per core; 1: in this process)")
     ex.add_argument("--scheduler", metavar="ADDRESS", help="address of a Dask scheduler, e.g. tcp://host:8786")
-    ex.add_argument("--dask-workers", type=_positive_int, metavar="N",
+    ex.add_argument("--dask-workers", type=int_at_least(1), metavar="N",
                     help="start a local Dask cluster of N single-threaded worker processes")
-    p.add_argument("--retries", type=_count, default=2, metavar="K",
+    p.add_argument("--retries", type=int_at_least(0), default=2, metavar="K",
                    help="times a run whose worker died is tried again (default 2)")
     p.add_argument("--force", action="store_true",
                    help="take over a store made for another sweep, or one whose record is corrupted")
