@@ -136,11 +136,22 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=12)
     ap.add_argument("--asm", action="store_true", help="also count vector/scalar sqrt and div in the helpers")
     ap.add_argument("--quick", action="store_true", help="fewer steps and repeats")
+    ap.add_argument("--surface", default=None,
+                    help="a pattern (e.g. square_pillars:n=10): profile its static phase, 3000 steps in, "
+                         "instead of the smooth surface's kinetic state")
     ap.add_argument("--json", action="store_true", help="print one JSON document (for run.py)")
     a = ap.parse_args(argv)
 
     C.warm_up()
-    if a.n == 120:
+    if a.surface:
+        import springblock as sb
+        from springblock.tasks import RunSpec
+
+        spec = RunSpec(sb.Parameters(nx=a.n, ny=a.n), a.surface)
+        prep = sb.Run(spec.params, spec.contact(), parallel=False, event_skip=False)
+        prep.advance(3000)
+        state_name = f"{a.surface}, static phase at step 3000"
+    elif a.n == 120:
         prep = C.prepared_states(120)["kinetic"]
         state_name = "W1 kinetic state"
     else:

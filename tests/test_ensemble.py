@@ -107,8 +107,9 @@ def test_seeds_and_order(serial):
     assert len(set(serial.mu_s_values)) == 3  # new coefficients each realisation
 
 
-def test_same_base_seed_same_results_across_executors(serial):
-    ex = LocalExecutor(2)
+@pytest.mark.parametrize("start_method", ["spawn", "fork", None])
+def test_same_base_seed_same_results_across_executors(serial, start_method):
+    ex = LocalExecutor(2, start_method=start_method)
     try:
         local = run_ensemble(tiny_spec(), 3, executor=ex)
         other = run_ensemble(tiny_spec(), 3, base_seed=12, executor=ex)
@@ -121,6 +122,47 @@ def test_same_base_seed_same_results_across_executors(serial):
     assert np.array_equal(local.padded("slip"), serial.padded("slip"), equal_nan=True)
     assert other.seeds != serial.seeds
     assert not np.array_equal(other.mu_s_values, serial.mu_s_values)
+
+
+def test_fork_only_when_safe():
+    import threading
+
+    from springblock.executors import fork_is_safe
+
+    stop = threading.Event()
+    t = threading.Thread(target=stop.wait)
+    t.start()
+    try:
+        assert not fork_is_safe()  # another thread could hold a lock at the fork
+        ex = LocalExecutor(1)
+        try:
+            assert dict(ex.imap(abs, [-3])) == {0: 3}
+            assert ex.started_with == "spawn"
+        finally:
+            ex.close()
+    finally:
+        stop.set()
+        t.join()
+    with pytest.raises(ConfigError, match="start_method"):
+        LocalExecutor(2, start_method="thread")
+
+
+def _worker_kernel(_):
+    from springblock import engine
+
+    engine.PARALLEL_MIN_BLOCKS = 1  # this worker's copy: every mesh would be "large"
+    return engine.Run(sb.Parameters(nx=8, ny=8, duration=1e-7)).parallel
+
+
+def test_workers_run_the_serial_kernel():
+    # a forked worker inherits this process's Numba configuration, a spawned one is told
+    # NUMBA_NUM_THREADS=1: both must default to the serial kernel whatever the mesh size
+    for method in ("fork", "spawn"):
+        ex = LocalExecutor(1, start_method=method)
+        try:
+            assert dict(ex.imap(_worker_kernel, [0])) == {0: False}
+        finally:
+            ex.close()
 
 
 def test_batch_shares_realisations():

@@ -42,9 +42,12 @@ def test_round_trip_keeps_everything(result, saved):
     for label, (t, planes) in result.snapshots.items():
         t2, planes2 = back.snapshots[label]
         assert t2 == t
-        # forces are stored as stresses F / l^2 and multiplied back: equal to rounding
+        # snapshots are single precision; forces are stored as stresses F / l^2 and multiplied
+        # back: equal to the rounding of two float32 operations
+        assert planes.dtype == planes2.dtype == np.float32
         np.testing.assert_array_equal(planes2[[0, 1, 2, 3, 6]], planes[[0, 1, 2, 3, 6]], err_msg=label)
-        np.testing.assert_allclose(planes2[4:6], planes[4:6], rtol=1e-14, atol=0, err_msg=label)
+        np.testing.assert_allclose(planes2[4:6], planes[4:6], rtol=3 * np.finfo(np.float32).eps, atol=0,
+                                   err_msg=label)
     for key, value in result.stats.items():
         assert back.stats[key] == value, key
     assert back.coefficients == result.coefficients

@@ -36,6 +36,16 @@ PEAK_SLOT, FULL_SLOT = 0, 1
 # ensembles and sweeps run single-threaded workers side by side instead.
 PARALLEL_MIN_BLOCKS = 250_000
 
+# True in the worker processes of an ensemble or sweep (executors.py): runs side by side, one
+# thread each, so the default is the serial kernel whatever the mesh size.
+_SINGLE_THREADED = False
+
+
+def single_threaded() -> None:
+    """Make the serial kernel this process's default for every mesh size (worker processes)."""
+    global _SINGLE_THREADED
+    _SINGLE_THREADED = True
+
 
 @dataclass
 class State:
@@ -125,7 +135,9 @@ class Run:
         self.snap_steps = np.array(sorted({round(t / h) for t in params.snapshot_times
                                            if round(t / h) <= self.n_max}), dtype=np.int64)
         n_slots = 2 + len(self.snap_steps)
-        self.snaps = np.zeros((n_slots, len(SNAPSHOT_FIELDS), params.nx, params.ny))
+        # Single precision: the fields are for maps and movies (7 significant digits, far below
+        # what a plot resolves), and two float64 slots would be 112 of the ~400 B per block.
+        self.snaps = np.zeros((n_slots, len(SNAPSHOT_FIELDS), params.nx, params.ny), np.float32)
         self.snap_time = np.full(n_slots, np.nan)
         n_rec = self.n_max // self.sps + 1
         self.rec = {name: np.full(n_rec, np.nan) for name in ("mu", "ffx", "ffy", "slx", "sly", "slip", "ever")}
@@ -139,7 +151,8 @@ class Run:
         self.fstat[K.F_MU_PEAK] = -1.0
 
         if parallel is None:
-            parallel = contact.size >= PARALLEL_MIN_BLOCKS or (threads is not None and threads > 1)
+            parallel = ((contact.size >= PARALLEL_MIN_BLOCKS and not _SINGLE_THREADED)
+                        or (threads is not None and threads > 1))
         if threads is not None:
             top = numba.config.NUMBA_NUM_THREADS
             if isinstance(threads, bool) or not isinstance(threads, int) or not 1 <= threads <= top:

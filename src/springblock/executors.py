@@ -17,9 +17,36 @@ from typing import Any
 
 
 def _single_thread_worker() -> None:
-    # Set before Numba starts its thread pool in this worker.
+    # Spawned workers: set before Numba reads its configuration in this worker. Forked workers
+    # inherit the parent's configuration, so the engine is also told to stay on one thread.
     os.environ["NUMBA_NUM_THREADS"] = "1"
     os.environ.setdefault("OMP_NUM_THREADS", "1")
+    from . import engine
+
+    engine.single_threaded()
+
+
+START_METHODS = ("fork", "spawn", "forkserver")
+
+
+def fork_is_safe() -> bool:
+    """Whether worker processes can be forked from this process without risk.
+
+    A fork copies only the calling thread, so it is safe when no other thread can hold a lock at
+    that moment: Numba's thread pool has not been started here (a forked copy of a running
+    OpenMP pool deadlocks) and this is the only Python thread. Linux only: on macOS system
+    frameworks are not fork-safe (Python's default there is spawn).
+    """
+    import sys
+    import threading
+
+    if not sys.platform.startswith("linux") or threading.active_count() != 1:
+        return False
+    try:
+        from numba.np.ufunc import parallel as numba_parallel
+    except ImportError:  # pragma: no cover - Numba is a dependency
+        return True
+    return not getattr(numba_parallel, "_is_initialized", True)
 
 
 class SerialExecutor:
@@ -41,22 +68,36 @@ class SerialExecutor:
 class LocalExecutor:
     """A pool of worker processes on this machine (default: one per core).
 
-    Workers are started with ``spawn`` (a fork of a process whose Numba threads are running can
-    deadlock). A worker that dies (killed, out of memory) costs only the tasks in flight: the
-    pool is restarted and they are run again, up to ``retries`` times, after which they are
-    reported as :class:`WorkerLost`.
+    ``start_method`` is how workers are started: ``"fork"``, ``"spawn"``, ``"forkserver"``, or
+    ``None`` (default): fork when :func:`fork_is_safe` (Linux, no Numba thread pool and no other
+    thread in this process), spawn otherwise. A forked worker starts in milliseconds with the
+    modules and compiled kernels of this process; a spawned one imports them anew (about a
+    second). Either way each worker computes on one thread, and results do not depend on it.
+
+    A worker that dies (killed, out of memory) costs only the tasks in flight: the pool is
+    restarted and they are run again, up to ``retries`` times, after which they are reported as
+    :class:`WorkerLost`.
     """
 
-    def __init__(self, workers: int | None = None, retries: int = 2):
+    def __init__(self, workers: int | None = None, retries: int = 2, start_method: str | None = None):
+        if start_method is not None and start_method not in START_METHODS:
+            from .errors import ConfigError
+
+            raise ConfigError("start_method", f"must be one of {', '.join(START_METHODS)} or None, "
+                                              f"got {start_method!r}")
         self.workers = workers or os.cpu_count() or 1
         self.retries = retries
+        self.start_method = start_method
+        self.started_with: str | None = None  # the method of the current (or last) pool
         self._pool = None
 
     def _new_pool(self):
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor
 
-        return ProcessPoolExecutor(max_workers=self.workers, mp_context=mp.get_context("spawn"),
+        method = self.start_method or ("fork" if fork_is_safe() else "spawn")
+        self.started_with = method
+        return ProcessPoolExecutor(max_workers=self.workers, mp_context=mp.get_context(method),
                                    initializer=_single_thread_worker)
 
     def imap(self, fn: Callable, items: Iterable) -> Iterator[tuple[int, Any]]:

@@ -141,25 +141,24 @@ def _accelerations(px, py, qx, qy, wx, wy, t, B, D, relative, Ks, Vx, Vy, gma, i
             if relative:
                 fx += _pair_sum(D, i, j, 0)
                 fy += _pair_sum(D, i, j, 1)
-            _accelerate(fx, fy, mx, my, qx, qy, wx, wy, i, j, gma, inv_m, fric, moving, ax, ay)
+            ax[i, j], ay[i, j] = _acceleration(fx, fy, mx, my, qx[i, j], qy[i, j], wx[i, j], wy[i, j], gma, inv_m, fric[i, j], moving[i, j])
 
 
 @nb.njit(inline="always", **_OPTS)
-def _accelerate(fx, fy, mx, my, qx, qy, wx, wy, i, j, gma, inv_m, fric, moving, ax, ay):
-    """a = (F + F_fr + F_d) / m for a moving block, 0 for a stuck one; F = (fx, fy) holds every
-    force but friction and absolute damping, (mx, my) is F_mot (F without relative damping),
-    (qx, qy) are the stage velocities, (wx, wy) those at the step start.
+def _acceleration(fx, fy, mx, my, vx, vy, v0x, v0y, gma, inv_m, fric, moving):
+    """a = (F + F_fr + F_d) / m of a block, 0 where it is stuck (``moving`` = 0); F = (fx, fy)
+    holds every force but friction and absolute damping, (mx, my) is F_mot (F without relative
+    damping), (vx, vy) the stage velocity, (v0x, v0y) that at the step start, ``fric`` = mu_d F_n.
 
     Kinetic friction opposes the stage velocity; where that velocity has turned by 90 degrees or
     more from the step-start one (the block is stopping within this step) it keeps opposing the
     step-start velocity, otherwise the late stages of the step in which the block stops would see
     the reversed velocity, flip the friction and carry the block past its stop. At the instant of
     detachment (no velocity yet) it opposes F_mot.
+
+    Scalars in and out: a compiled helper that takes arrays costs a reference-count update per
+    array per call (atomic operations, many times the arithmetic here); callers index.
     """
-    vx = qx[i, j]
-    vy = qy[i, j]
-    v0x = wx[i, j]
-    v0y = wy[i, j]
     # Pick the direction first, then take one norm (the same value as the norm of the chosen
     # vector taken alone): selects only, so that the row loop vectorises.
     turned = (v0x * v0x + v0y * v0y > 0.0) & (vx * v0x + vy * v0y <= 0.0)
@@ -167,12 +166,11 @@ def _accelerate(fx, fy, mx, my, qx, qy, wx, wy, i, j, gma, inv_m, fric, moving, 
     dx = v0x if turned else (vx if moving_v else mx)
     dy = v0y if turned else (vy if moving_v else my)
     dn = math.sqrt(dx * dx + dy * dy)
-    f = fric[i, j] / dn if dn > 0.0 else 0.0
+    f = fric / dn if dn > 0.0 else 0.0
     a1 = (fx - f * dx - gma * vx) * inv_m
     a2 = (fy - f * dy - gma * vy) * inv_m
-    m = moving[i, j] != 0
-    ax[i, j] = a1 if m else 0.0
-    ay[i, j] = a2 if m else 0.0
+    m = moving != 0
+    return (a1 if m else 0.0), (a2 if m else 0.0)
 
 
 def _rk_stage(q, a, u, v, du, dv, w, c, o, ov, moving):
@@ -271,43 +269,45 @@ def _accelerations_from_motor(fmx, fmy, qx, qy, gma, inv_m, fric, moving, ax, ay
             if relative:
                 fx += _pair_sum(D, i, j, 0)
                 fy += _pair_sum(D, i, j, 1)
-            _accelerate(fx, fy, mx, my, qx, qy, qx, qy, i, j, gma, inv_m, fric, moving, ax, ay)
+            ax[i, j], ay[i, j] = _acceleration(fx, fy, mx, my, qx[i, j], qy[i, j], qx[i, j], qy[i, j], gma, inv_m, fric[i, j], moving[i, j])
+
+
+# What the last stage of a step made of a moving block (_rk_final).
+FREE, SLIDING, RESTUCK = 0, 1, 2
 
 
 @nb.njit(inline="always", **_OPTS)
-def _finish_block(i, j, ux, uy, vx, vy, dux, duy, dvx, dvy, k4ux, k4uy, k4x, k4y, h6, contact,
-                  slipping, draws, mu_s, mu_d, fn, thr, fric, seed, redraw, ms_mean, ms_sd, md_mean,
-                  md_sd):
-    """New state of moving block (i, j), and its re-stick if its velocity turned back; returns 1
-    if it is a contact block still slipping."""
-    ny = ux.shape[1]
-    vox = vx[i, j]
-    voy = vy[i, j]
-    ux[i, j] += h6 * (dux[i, j] + k4ux[i, j])
-    uy[i, j] += h6 * (duy[i, j] + k4uy[i, j])
-    vnx = vox + h6 * (dvx[i, j] + k4x[i, j])
-    vny = voy + h6 * (dvy[i, j] + k4y[i, j])
-    still = 0
-    if contact[i, j]:
-        # re-stick when the velocity turns by 90 degrees or more within the step;
-        # a block that has just detached (v_old = 0) is not tested
-        if (vox != 0.0 or voy != 0.0) and vnx * vox + vny * voy <= 0.0:
-            vnx = 0.0
-            vny = 0.0
-            slipping[i, j] = 0
-            if redraw:
-                d = draws[i, j] + 1
-                draws[i, j] = d
-                s, dd = draw_pair(seed, i * ny + j, d, ms_mean, ms_sd, md_mean, md_sd)
-                mu_s[i, j] = s
-                mu_d[i, j] = dd
-                thr[i, j] = s * fn[i, j]
-                fric[i, j] = dd * fn[i, j]
-        else:
-            still = 1
-    vx[i, j] = vnx
-    vy[i, j] = vny
-    return still
+def _rk_final(ux, uy, vx, vy, dux, duy, dvx, dvy, k4ux, k4uy, k4x, k4y, h6, contact):
+    """New (u, v) of a moving block from its RK4 sums, and what it is now: FREE (no contact),
+    SLIDING (a contact block still slipping) or RESTUCK (its velocity turned by 90 degrees or
+    more within the step: v = 0, the caller sticks it with :func:`_restick`). A block that has
+    just detached (v_old = 0) is not tested. Scalars only, like :func:`_acceleration`."""
+    nvx = vx + h6 * (dvx + k4x)
+    nvy = vy + h6 * (dvy + k4y)
+    what = FREE
+    if contact:
+        what = SLIDING
+        if (vx != 0.0 or vy != 0.0) and nvx * vx + nvy * vy <= 0.0:
+            nvx = 0.0
+            nvy = 0.0
+            what = RESTUCK
+    return ux + h6 * (dux + k4ux), uy + h6 * (duy + k4uy), nvx, nvy, what
+
+
+@nb.njit(**_OPTS)
+def _restick(i, j, slipping, draws, mu_s, mu_d, fn, thr, fric, seed, redraw, ms_mean, ms_sd, md_mean,
+             md_sd):
+    """Block (i, j) sticks again; with ``redraw`` it takes its next pair of coefficients.
+    Called only at a re-stick (rare), so its many array arguments cost nothing in the loops."""
+    slipping[i, j] = 0
+    if redraw:
+        d = draws[i, j] + 1
+        draws[i, j] = d
+        s, dd = draw_pair(seed, i * slipping.shape[1] + j, d, ms_mean, ms_sd, md_mean, md_sd)
+        mu_s[i, j] = s
+        mu_d[i, j] = dd
+        thr[i, j] = s * fn[i, j]
+        fric[i, j] = dd * fn[i, j]
 
 
 def _finish(ux, uy, vx, vy, dux, duy, dvx, dvy, k4ux, k4uy, k4x, k4y, h6, contact, moving, slipping,
@@ -318,9 +318,13 @@ def _finish(ux, uy, vx, vy, dux, duy, dvx, dvy, k4ux, k4uy, k4x, k4y, h6, contac
         nslip = 0
         for j in range(ny):
             if moving[i, j] != 0:
-                nslip += _finish_block(i, j, ux, uy, vx, vy, dux, duy, dvx, dvy, k4ux, k4uy, k4x, k4y,
-                                       h6, contact, slipping, draws, mu_s, mu_d, fn, thr, fric, seed,
-                                       redraw, ms_mean, ms_sd, md_mean, md_sd)
+                ux[i, j], uy[i, j], vx[i, j], vy[i, j], what = _rk_final(
+                    ux[i, j], uy[i, j], vx[i, j], vy[i, j], dux[i, j], duy[i, j], dvx[i, j], dvy[i, j],
+                    k4ux[i, j], k4uy[i, j], k4x[i, j], k4y[i, j], h6, contact[i, j])
+                if what == RESTUCK:
+                    _restick(i, j, slipping, draws, mu_s, mu_d, fn, thr, fric, seed, redraw, ms_mean, ms_sd,
+                             md_mean, md_sd)
+                nslip += what == SLIDING
         row_i[i, 0] = nslip
 
 
@@ -430,7 +434,7 @@ def _sparse_rk4(mi, mj, nm, ux, uy, vx, vy, fmx, fmy, t, h, l, kax, kdg, gmr, gm
             dx, dy = _block_damping(vx, vy, i, j, nx, ny, gmr)
             fx += dx
             fy += dy
-        _accelerate(fx, fy, mx, my, vx, vy, vx, vy, i, j, gma, inv_m, fric, moving, kx, ky)
+        kx[i, j], ky[i, j] = _acceleration(fx, fy, mx, my, vx[i, j], vy[i, j], vx[i, j], vy[i, j], gma, inv_m, fric[i, j], moving[i, j])
     for k in range(nm):
         i = mi[k]
         j = mj[k]
@@ -454,16 +458,16 @@ def _sparse_rk4(mi, mj, nm, ux, uy, vx, vy, fmx, fmy, t, h, l, kax, kdg, gmr, gm
                 fx, fy, mx, my = _sparse_force(pax, pay, qax, qay, i, j, t + h2, nx, ny, l, kax, kdg,
                                                gmr, relative, Ks, Vx, Vy)
                 if hold:
-                    _accelerate(fx, fy, mx, my, qax, qay, vx, vy, i, j, gma, inv_m, fric, moving, kx, ky)
+                    kx[i, j], ky[i, j] = _acceleration(fx, fy, mx, my, qax[i, j], qay[i, j], vx[i, j], vy[i, j], gma, inv_m, fric[i, j], moving[i, j])
                 else:
-                    _accelerate(fx, fy, mx, my, qax, qay, qax, qay, i, j, gma, inv_m, fric, moving, kx, ky)
+                    kx[i, j], ky[i, j] = _acceleration(fx, fy, mx, my, qax[i, j], qay[i, j], qax[i, j], qay[i, j], gma, inv_m, fric[i, j], moving[i, j])
             else:
                 fx, fy, mx, my = _sparse_force(pbx, pby, qbx, qby, i, j, t + h2, nx, ny, l, kax, kdg,
                                                gmr, relative, Ks, Vx, Vy)
                 if hold:
-                    _accelerate(fx, fy, mx, my, qbx, qby, vx, vy, i, j, gma, inv_m, fric, moving, kx, ky)
+                    kx[i, j], ky[i, j] = _acceleration(fx, fy, mx, my, qbx[i, j], qby[i, j], vx[i, j], vy[i, j], gma, inv_m, fric[i, j], moving[i, j])
                 else:
-                    _accelerate(fx, fy, mx, my, qbx, qby, qbx, qby, i, j, gma, inv_m, fric, moving, kx, ky)
+                    kx[i, j], ky[i, j] = _acceleration(fx, fy, mx, my, qbx[i, j], qby[i, j], qbx[i, j], qby[i, j], gma, inv_m, fric[i, j], moving[i, j])
         for k in range(nm):
             i = mi[k]
             j = mj[k]
@@ -494,9 +498,9 @@ def _sparse_rk4(mi, mj, nm, ux, uy, vx, vy, fmx, fmy, t, h, l, kax, kdg, gmr, gm
         fx, fy, mx, my = _sparse_force(pax, pay, qax, qay, i, j, t + h, nx, ny, l, kax, kdg, gmr,
                                        relative, Ks, Vx, Vy)
         if hold:
-            _accelerate(fx, fy, mx, my, qax, qay, vx, vy, i, j, gma, inv_m, fric, moving, kx, ky)
+            kx[i, j], ky[i, j] = _acceleration(fx, fy, mx, my, qax[i, j], qay[i, j], vx[i, j], vy[i, j], gma, inv_m, fric[i, j], moving[i, j])
         else:
-            _accelerate(fx, fy, mx, my, qax, qay, qax, qay, i, j, gma, inv_m, fric, moving, kx, ky)
+            kx[i, j], ky[i, j] = _acceleration(fx, fy, mx, my, qax[i, j], qay[i, j], qax[i, j], qay[i, j], gma, inv_m, fric[i, j], moving[i, j])
 
 
 @nb.njit(**_OPTS)
@@ -534,9 +538,15 @@ def _finish_list(mi, mj, nm, ux, uy, vx, vy, dux, duy, dvx, dvy, k4ux, k4uy, k4x
     """_finish for the listed blocks only; returns the number still slipping."""
     nslip = 0
     for k in range(nm):
-        nslip += _finish_block(mi[k], mj[k], ux, uy, vx, vy, dux, duy, dvx, dvy, k4ux, k4uy, k4x, k4y,
-                               h6, contact, slipping, draws, mu_s, mu_d, fn, thr, fric, seed, redraw,
-                               ms_mean, ms_sd, md_mean, md_sd)
+        i = mi[k]
+        j = mj[k]
+        ux[i, j], uy[i, j], vx[i, j], vy[i, j], what = _rk_final(
+            ux[i, j], uy[i, j], vx[i, j], vy[i, j], dux[i, j], duy[i, j], dvx[i, j], dvy[i, j],
+            k4ux[i, j], k4uy[i, j], k4x[i, j], k4y[i, j], h6, contact[i, j])
+        if what == RESTUCK:
+            _restick(i, j, slipping, draws, mu_s, mu_d, fn, thr, fric, seed, redraw, ms_mean, ms_sd, md_mean,
+                     md_sd)
+        nslip += what == SLIDING
     return nslip
 
 

@@ -174,7 +174,7 @@ class Result:
             for k, label in enumerate(ds["snapshot"].values):
                 planes = np.concatenate([
                     ds["displacement"].values[k], ds["velocity"].values[k],
-                    ds["stress"].values[k] * params.spacing**2, ds["slipping"].values[k][None].astype(float),
+                    ds["stress"].values[k] * params.spacing**2, ds["slipping"].values[k][None].astype(np.float32),
                 ])
                 snapshots[str(label)] = (float(ds["snapshot_time"].values[k]), planes)
         stats = {k[5:]: v for k, v in ds.attrs.items() if k.startswith("stat_")}

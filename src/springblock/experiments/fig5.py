@@ -32,17 +32,21 @@ def _setup(ctx):
     return n, ngs, R, kin
 
 
+# The order in which the n_g values are computed (each for the four structures): the values the
+# paper's claims turn on first, so that an interrupted full-size run (hours; finished ensembles
+# are cached and resumed) has answered the most questions. The files list them in n_g order.
+PRIORITY = (1, 2, 4, 10, 20, 6, 3, 30, 8, 12, 5, 15)
+
+
 def _run(ctx):
     n, ngs, R, kin = _setup(ctx)
     p = Parameters(nx=n, ny=n, kinetic_duration=kin)
-    cases = [("smooth", RunSpec(p, "smooth"))]
-    for s in STRUCTURES:
-        for ng in ngs:
-            if ng >= n:
-                continue
-            cases.append((f"{s} n_g={ng}", RunSpec(p, {"pattern": s, "n": ng})))
-    ens = ctx.ensembles(cases, R, "fig5")
-    return n, ngs, R, kin, ens
+    order = sorted((ng for ng in ngs if ng < n), key=lambda g: (PRIORITY + (g,)).index(g))
+    work = [("smooth", RunSpec(p, "smooth"))]
+    work += [(f"{s} n_g={ng}", RunSpec(p, {"pattern": s, "n": ng})) for ng in order for s in STRUCTURES]
+    ens = ctx.ensembles(work, R, "fig5")
+    cases = ["smooth"] + [f"{s} n_g={ng}" for s in STRUCTURES for ng in ngs if ng < n]
+    return n, ngs, R, kin, {c: ens[c] for c in cases}
 
 
 def _series(ens, ngs, which):
