@@ -97,12 +97,13 @@ def peak_rss_bytes() -> int:
 # --------------------------------------------------------------------------------------------
 # Kernels and prepared states
 # --------------------------------------------------------------------------------------------
-def warm_up() -> float:
-    """Compile (or load from Numba's cache) both kernel variants on a tiny mesh; seconds taken."""
+def warm_up(variants=(False, True)) -> float:
+    """Compile (or load from Numba's cache) the kernel variants (``parallel`` False, True) on a
+    tiny mesh; seconds taken. Running the parallel one starts Numba's thread pool."""
     import springblock as sb
 
     t0 = time.perf_counter()
-    for parallel in (False, True):
+    for parallel in variants:
         sb.Run(sb.Parameters(nx=4, ny=4, duration=2e-7), parallel=parallel, event_skip=False).run()
     return time.perf_counter() - t0
 

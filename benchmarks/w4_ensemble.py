@@ -5,8 +5,10 @@ seeds from ``springblock.tasks.realisation_seeds(0, 8)``), as ``springblock.task
 
 - one by one in this process (``SerialExecutor``; the kernels are already loaded);
 - on a ``LocalExecutor(workers)`` process pool (default: 2 workers, one thread each), timed from
-  the creation of the pool to the last result, so worker start-up (interpreter, imports, loading
-  the kernels from Numba's cache) is included.
+  the creation of the pool to the last result, so worker start-up is included: forked workers
+  (the default where it is safe, as here: this process only ever ran the serial kernel, as a
+  user's ensemble script does) start with this process's modules and compiled kernels;
+  ``--start-method spawn`` measures workers that import everything anew.
 
 Speed-up = serial time / pool time, best of ``--repeats`` each. The coefficients of both must be
 identical, bit for bit.
@@ -32,6 +34,8 @@ def main(argv=None):
     ap.add_argument("--realisations", type=int, default=8)
     ap.add_argument("--n", type=int, default=40)
     ap.add_argument("--repeats", type=int, default=None)
+    ap.add_argument("--start-method", default=None, choices=["fork", "spawn", "forkserver"],
+                    help="how the pool starts its workers (default: LocalExecutor's choice)")
     a = ap.parse_args(argv)
     repeats = a.repeats or (1 if a.quick else 2)
 
@@ -39,7 +43,7 @@ def main(argv=None):
     from springblock.executors import LocalExecutor, SerialExecutor
     from springblock.tasks import RunSpec, execute, realisation_seeds
 
-    C.warm_up()
+    C.warm_up(variants=(False,))  # the serial kernel only: Numba's thread pool never starts here
     p = sb.Parameters(nx=a.n, ny=a.n)
     if a.quick:
         p = p.replace(kinetic_duration=1e-4)
@@ -63,7 +67,7 @@ def main(argv=None):
     loads = {"serial": [], "pool": []}
     coeffs = {}
     for _ in range(repeats):  # alternate, so that a change of load hits both
-        for label, make in (("serial", SerialExecutor), ("pool", lambda: LocalExecutor(a.workers))):
+        for label, make in (("serial", SerialExecutor), ("pool", lambda: LocalExecutor(a.workers, start_method=a.start_method))):
             loads[label].append(C.load())
             dt, c = timed(make)
             res[label].append(dt)
@@ -72,7 +76,7 @@ def main(argv=None):
     # where the pool's time goes: its start-up (spawn, import, kernels from the cache) measured
     # with two tiny tasks, then the same realisations on the warm pool
     tiny = [RunSpec(sb.Parameters(nx=4, ny=4, duration=1e-7)).with_seed(s) for s in range(a.workers)]
-    ex = LocalExecutor(a.workers)
+    ex = LocalExecutor(a.workers, start_method=a.start_method)
     try:
         t0 = time.perf_counter()
         list(ex.imap(execute, tiny))
@@ -93,7 +97,9 @@ def main(argv=None):
               f"pool start-up included; best of {repeats}: " + ", ".join(f"{x:.1f}" for x in res["pool"])
               + f" s; load {loads['pool'][0]}"),
         C.row("W4", f"LocalExecutor({a.workers}) start-up (two tiny tasks on a fresh pool)", t_start, "s", "",
-              None, "spawn, import springblock, load the kernels from Numba's cache"),
+              None, f"workers started with {ex.started_with}" + (
+                  ": import springblock, load the kernels from Numba's cache" if ex.started_with != "fork"
+                  else ": copies of this process, kernels loaded")),
         C.row("W4", f"{a.realisations} x N={a.n} on the warm LocalExecutor({a.workers})", t_warm, "s", "", None,
               f"speed-up without start-up {ts / t_warm:.2f}x; one run takes {ts / a.realisations:.2f} s here"),
         C.row("W4", f"speed-up LocalExecutor({a.workers}) / one by one", ts / tp, "x",
