@@ -37,7 +37,7 @@ def main(argv=None):
     ap.add_argument("--start-method", default=None, choices=["fork", "spawn", "forkserver"],
                     help="how the pool starts its workers (default: LocalExecutor's choice)")
     a = ap.parse_args(argv)
-    repeats = a.repeats or (1 if a.quick else 2)
+    repeats = a.repeats or (1 if a.quick else 3)
 
     import springblock as sb
     from springblock.executors import LocalExecutor, SerialExecutor
@@ -84,6 +84,17 @@ def main(argv=None):
         t0 = time.perf_counter()
         out = dict(ex.imap(execute, specs))
         t_warm = time.perf_counter() - t0
+        # what the machine allows: one run alone in this process against the same run on every
+        # worker at once (perfectly parallel work; two cores that share resources, e.g. the
+        # hyperthreads of one physical core behind a virtual machine, make each copy slower)
+        t_alone = t_side = float("inf")
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            execute(specs[0])
+            t_alone = min(t_alone, time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            list(ex.imap(execute, [specs[0]] * a.workers))
+            t_side = min(t_side, time.perf_counter() - t0)
     finally:
         ex.close()
     if any(isinstance(v, BaseException) for v in out.values()):
@@ -102,6 +113,9 @@ def main(argv=None):
                   else ": copies of this process, kernels loaded")),
         C.row("W4", f"{a.realisations} x N={a.n} on the warm LocalExecutor({a.workers})", t_warm, "s", "", None,
               f"speed-up without start-up {ts / t_warm:.2f}x; one run takes {ts / a.realisations:.2f} s here"),
+        C.row("W4", f"ceiling: {a.workers} copies of one run side by side against one alone", a.workers * t_alone / t_side,
+              "x", "", None, f"one run alone {t_alone:.2f} s, {a.workers} side by side {t_side:.2f} s: each copy "
+              f"{t_side / t_alone:.2f}x slower; the most a pool of {a.workers} can gain on this machine"),
         C.row("W4", f"speed-up LocalExecutor({a.workers}) / one by one", ts / tp, "x",
               f">= {TARGET:g}" if not a.quick else "", (ts / tp >= TARGET) if not a.quick else None,
               f"{os.cpu_count()} CPUs" + ("; --quick: shortened runs, start-up weighs more" if a.quick else "")),

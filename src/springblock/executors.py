@@ -21,6 +21,12 @@ def _single_thread_worker() -> None:
     # inherit the parent's configuration, so the engine is also told to stay on one thread.
     os.environ["NUMBA_NUM_THREADS"] = "1"
     os.environ.setdefault("OMP_NUM_THREADS", "1")
+    # A forked worker shares the parent's memory until it writes to it; a garbage collection
+    # would visit (write to) every inherited object and copy most of the parent's heap, which
+    # costs a run a few tenths of a second. Inherited objects live as long as the worker anyway.
+    import gc
+
+    gc.freeze()
     from . import engine
 
     engine.single_threaded()
