@@ -176,3 +176,38 @@ def test_context_validation(tmp_path):
     ctx = Context(tmp_path, size="report", realisations=7)
     assert ctx.R(tiny=1, quick=2, report=3, full=4) == 7
     assert ctx.pick(tiny=1, quick=2, report=3, full=4) == 3
+
+
+def test_available_only_uses_finished_ensembles(made, tmp_path):
+    import shutil
+
+    from springblock.ensemble import EnsembleResult
+    from springblock.errors import ConfigError
+
+    out, _, _ = made
+    with pytest.raises(ConfigError, match="available"):  # nothing finished in an empty folder
+        load_all()["fig5a"].run(Context(tmp_path / "empty", size="tiny", quiet=True, available_only=True))
+    copy = tmp_path / "copy"
+    shutil.copytree(out / "ensembles", copy / "ensembles")
+    for f in (copy / "ensembles").glob("*.nc"):  # one n_g = 2 ensemble "not finished yet"
+        if EnsembleResult.load(f).spec.surface == {"pattern": "square_pillars", "n_g": 2, "n_p": 2}:
+            f.unlink()
+            break
+    else:
+        pytest.fail("no square pillars n_g = 2 ensemble in the cache")
+    ctx = Context(copy, size="tiny", quiet=True, available_only=True)
+    res = load_all()["fig5a"].run(ctx)
+    assert ctx.runs_done == 0 and ctx.missing == {"fig5": ["square_pillars n_g=2"]}
+    summary = (copy / "fig5a" / "summary.txt").read_text()
+    assert "PARTIAL (--available): n_g = [2]" in summary and "n_g = n_p in [1]" in summary
+    with xr.open_dataset(copy / "fig5a" / "fig5a.nc", engine="h5netcdf") as ds:
+        assert not any("n_g=2" in c for c in ds["case"].values)
+    assert res.checks
+    for f in (copy / "ensembles").glob("*.nc"):  # leave out fig1a's gamma/omega = 0.5 ensemble
+        if EnsembleResult.load(f).spec.params.damping_ratio == pytest.approx(0.5):
+            f.unlink()
+            break
+    else:
+        pytest.fail("no gamma/omega = 0.5 ensemble in the cache")
+    with pytest.raises(ConfigError, match="not finished"):  # a recipe that needs every ensemble
+        load_all()["fig1a"].run(ctx)

@@ -52,6 +52,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="worker processes (default: one per core; 1 runs everything in this process)")
     p.add_argument("--seed", type=int, default=None, metavar="N",
                    help="base seed of the realisations (default 2018)")
+    p.add_argument("--available", action="store_true",
+                   help="compute nothing: make the figures from the ensembles already finished under "
+                        "OUT/ensembles (while a long run is going on, or after one was stopped); fig5a/5b "
+                        "show the n_g finished for every structure, other figures need all their ensembles")
     p.add_argument("--list", action="store_true", help="list the targets and exit")
     p.add_argument("--quiet", action="store_true", help="no progress messages (summaries are still printed)")
     p.set_defaults(func=run)
@@ -100,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
     command = shlex.join(["springblock", *getattr(args, "argv", ["paper", *args.targets])])
     ctx = Context(args.out, size=size, realisations=args.realisations, workers=args.workers,
                   base_seed=DEFAULT_BASE_SEED if args.seed is None else args.seed, quiet=args.quiet,
-                  command=command)
+                  command=command, available_only=args.available)
     failures: list[str] = []
     done = []
     t_all = time.perf_counter()

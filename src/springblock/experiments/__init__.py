@@ -164,7 +164,7 @@ class Context:
     def __init__(self, out_dir: str | os.PathLike = "out/paper", size: str = "full",
                  realisations: int | None = None, workers: int | None = None,
                  base_seed: int = DEFAULT_BASE_SEED, executor=None, quiet: bool = False,
-                 command: str = ""):
+                 command: str = "", available_only: bool = False):
         if size not in SIZES:
             raise ConfigError("size", f"must be one of {', '.join(SIZES)}, got {size!r}")
         if realisations is not None and (isinstance(realisations, bool) or realisations < 1):
@@ -182,6 +182,9 @@ class Context:
         self.command = command
         self.runs_done = 0
         self.cached = 0
+        # available_only: build figures from the ensembles already in the cache, run nothing
+        self.available_only = bool(available_only)
+        self.missing: dict[str, list[str]] = {}  # what -> cases not finished (available_only)
 
     # ----- sizes -----
     @property
@@ -247,10 +250,15 @@ class Context:
         return realisation_seeds(self.base_seed, k + 1)[k]
 
     # ----- ensembles -----
-    def ensembles(self, cases: Sequence[tuple[str, RunSpec]], R: int, what: str = "") -> dict[str, EnsembleResult]:
+    def ensembles(self, cases: Sequence[tuple[str, RunSpec]], R: int, what: str = "",
+                  partial: bool = False) -> dict[str, EnsembleResult]:
         """R realisations of every ``(case, spec)``, all under the base seed (so that every
         ensemble shares the same realisations), as one batch on the executor. An ensemble found
-        in ``<out>/ensembles/`` (same resolved run, base seed and R) is loaded, not rerun."""
+        in ``<out>/ensembles/`` (same resolved run, base seed and R) is loaded, not rerun.
+
+        With ``available_only`` nothing is run: a recipe that can draw a figure from some of its
+        cases (``partial``) gets the finished ones (the others are listed in ``missing``); for
+        any other recipe a missing ensemble is an error."""
         cases = list(cases)
         out: dict[str, EnsembleResult] = {}
         todo: list[tuple[str, RunSpec]] = []
@@ -268,6 +276,14 @@ class Context:
                 except Exception:  # an unreadable cache file is recomputed
                     pass
             todo.append((case, spec))
+        if todo and self.available_only:
+            label = what or "ensembles"
+            if not partial or not out:
+                raise ConfigError("available", f"{label}: {len(todo)} of {len(cases)} ensembles are not finished in "
+                                               f"{self.ensemble_dir}; run without --available to compute them")
+            self.missing[label] = [c for c, _ in todo]
+            self.log(f"{label}: {len(out)} of {len(cases)} ensembles finished, {len(todo)} left out (--available)")
+            return {case: out[case] for case, _ in cases if case in out}
         if todo:
             n_tasks = len(todo) * R
             self.log(f"{what or 'ensembles'}: {len(todo)} ensemble(s) x {R} realisation(s) = {n_tasks} runs "

@@ -44,8 +44,14 @@ def _run(ctx):
     order = sorted((ng for ng in ngs if ng < n), key=lambda g: (PRIORITY + (g,)).index(g))
     work = [("smooth", RunSpec(p, "smooth"))]
     work += [(f"{s} n_g={ng}", RunSpec(p, {"pattern": s, "n": ng})) for ng in order for s in STRUCTURES]
-    ens = ctx.ensembles(work, R, "fig5")
-    cases = ["smooth"] + [f"{s} n_g={ng}" for s in STRUCTURES for ng in ngs if ng < n]
+    ens = ctx.ensembles(work, R, "fig5", partial=True)
+    if "smooth" not in ens:
+        from ..errors import ConfigError
+
+        raise ConfigError("available", "fig5: the smooth reference is not finished yet; nothing to normalise by")
+    # with --available, the n_g values finished for all four structures (the others are left out)
+    ngs = [ng for ng in ngs if ng < n and all(f"{s} n_g={ng}" in ens for s in STRUCTURES)]
+    cases = ["smooth"] + [f"{s} n_g={ng}" for s in STRUCTURES for ng in ngs]
     return n, ngs, R, kin, {c: ens[c] for c in cases}
 
 
@@ -69,10 +75,14 @@ def _table(series, which):
 
 
 def _setup_lines(ctx, n, ngs, R, kin):
-    return [f"{size_note(ctx, n)}, default parameters (P = 0.05 MPa, v = 0.05 cm/s, gamma/omega = 0.09)",
-            f"n_g = n_p in {ngs}; {R} realisations per point, the same seeds for every pattern and the smooth "
-            f"surface; kinetic phase {kin * 1e3:g} ms after full detachment",
-            "normalised = (mean over realisations) / (smooth mean), error propagated from both standard errors"]
+    lines = [f"{size_note(ctx, n)}, default parameters (P = 0.05 MPa, v = 0.05 cm/s, gamma/omega = 0.09)",
+             f"n_g = n_p in {ngs}; {R} realisations per point, the same seeds for every pattern and the smooth "
+             f"surface; kinetic phase {kin * 1e3:g} ms after full detachment",
+             "normalised = (mean over realisations) / (smooth mean), error propagated from both standard errors"]
+    left = sorted({int(c.rsplit("=", 1)[1]) for c in ctx.missing.get("fig5", [])} - set(ngs))
+    if left:
+        lines.append(f"PARTIAL (--available): n_g = {left} not finished for every structure yet, left out")
+    return lines
 
 
 def _at(series, s, ng):
