@@ -180,6 +180,35 @@ def test_batch_shares_realisations():
     assert b.normalised(a, "mu_s").value == pytest.approx(b.mu_s.mean / a.mu_s.mean)
 
 
+def test_realisation_cache_resumes_and_grows(serial, tmp_path):
+    from springblock.ensemble import RealisationCache
+
+    class Recording(SerialExecutor):
+        seen: list = []
+
+        def imap(self, fn, items):
+            items = list(items)
+            self.seen = self.seen + [i.params.seed for i in items]
+            return super().imap(fn, items)
+
+    cache = RealisationCache(tmp_path / "runs")
+    ex = Recording()
+    two = run_ensemble(tiny_spec(), 2, executor=ex, cache=cache)
+    assert ex.seen == realisation_seeds(11, 2) and len(list(cache.folder.glob("*.nc"))) == 2
+    (cache.folder / f"{tiny_spec().with_seed(two.seeds[1]).key()}.nc").write_bytes(b"truncated")
+    grown = run_ensemble(tiny_spec(), 3, executor=ex, cache=cache)  # R 2 -> 3
+    # the readable run is reused, the damaged one and the new one are run
+    assert ex.seen == realisation_seeds(11, 2) + realisation_seeds(11, 3)[1:]
+    assert grown.seeds == serial.seeds
+    # the same numbers as the 3 realisations run in one go, whether each came from the cache or not
+    assert np.array_equal(grown.mu_s_values, serial.mu_s_values)
+    assert np.array_equal(grown.mu_d_values, serial.mu_d_values)
+    assert np.array_equal(grown.padded("mu"), serial.padded("mu"), equal_nan=True)
+    assert np.array_equal(grown.padded("slip"), serial.padded("slip"), equal_nan=True)
+    again = run_ensemble(tiny_spec(), 3, executor=ex, cache=cache)
+    assert len(ex.seen) == 4 and np.array_equal(again.mu_s_values, serial.mu_s_values)  # nothing rerun
+
+
 def test_failed_task_is_recorded_not_averaged():
     class Flaky(SerialExecutor):
         def imap(self, fn, items):

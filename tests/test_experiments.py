@@ -190,11 +190,19 @@ def test_available_only_uses_finished_ensembles(made, tmp_path):
     copy = tmp_path / "copy"
     shutil.copytree(out / "ensembles", copy / "ensembles")
     for f in (copy / "ensembles").glob("*.nc"):  # one n_g = 2 ensemble "not finished yet"
-        if EnsembleResult.load(f).spec.surface == {"pattern": "square_pillars", "n_g": 2, "n_p": 2}:
+        e = EnsembleResult.load(f)
+        if e.spec.surface == {"pattern": "square_pillars", "n_g": 2, "n_p": 2}:
             f.unlink()
+            first = copy / "ensembles" / "runs" / f"{e.spec.with_seed(e.seeds[0]).key()}.nc"
+            (copy / "ensembles" / "runs" / f"{e.spec.with_seed(e.seeds[1]).key()}.nc").unlink()
             break
     else:
         pytest.fail("no square pillars n_g = 2 ensemble in the cache")
+    # its first realisation is finished: an ensemble of R = 1 is made from the runs kept
+    ctx1 = Context(copy, size="tiny", quiet=True, available_only=True, realisations=1)
+    load_all()["fig5a"].run(ctx1)
+    assert first.exists() and ctx1.runs_done == 0 and ctx1.missing == {}
+    assert "n_g = n_p in [1, 2]; 1 realisations" in (copy / "fig5a" / "summary.txt").read_text()
     ctx = Context(copy, size="tiny", quiet=True, available_only=True)
     res = load_all()["fig5a"].run(ctx)
     assert ctx.runs_done == 0 and ctx.missing == {"fig5": ["square_pillars n_g=2"]}
@@ -204,8 +212,10 @@ def test_available_only_uses_finished_ensembles(made, tmp_path):
         assert not any("n_g=2" in c for c in ds["case"].values)
     assert res.checks
     for f in (copy / "ensembles").glob("*.nc"):  # leave out fig1a's gamma/omega = 0.5 ensemble
-        if EnsembleResult.load(f).spec.params.damping_ratio == pytest.approx(0.5):
+        e = EnsembleResult.load(f)
+        if e.spec.params.damping_ratio == pytest.approx(0.5):
             f.unlink()
+            (copy / "ensembles" / "runs" / f"{e.spec.with_seed(e.seeds[0]).key()}.nc").unlink()
             break
     else:
         pytest.fail("no gamma/omega = 0.5 ensemble in the cache")

@@ -545,6 +545,42 @@ def read_csv(path: str | Path) -> list[dict[str, Any]]:
 # Running
 # ----------------------------------------------------------------------------------------------
 
+class RealisationCache:
+    """Finished realisations on disk, one small NetCDF file per run (``<run key>.nc``: the
+    coefficients, the statuses, the mu(t) and slipping-fraction series), so that an interrupted
+    batch loses only the runs in flight, and an ensemble grown from R to R' > R realisations
+    reruns only the new ones (realisation k of a base seed is the same run whatever R).
+
+    A run that failed for a reason outside the model (an exception, a lost worker) is not kept;
+    a file that cannot be read, or that holds another run, is ignored and the run is redone.
+    """
+
+    def __init__(self, folder: str | Path):
+        self.folder = Path(folder)
+
+    def path(self, spec: RunSpec) -> Path:
+        return self.folder / f"{spec.key()}.nc"
+
+    def get(self, spec: RunSpec) -> Realisation | None:
+        path = self.path(spec)
+        if not path.exists():
+            return None
+        try:
+            e = EnsembleResult.load(path)
+        except Exception:  # unreadable (truncated, not NetCDF): recomputed
+            return None
+        if e.R != 1 or e.spec.key() != spec.key():
+            return None
+        return e.realisations[0]
+
+    def put(self, spec: RunSpec, realisation: Realisation) -> None:
+        if realisation.status_s.startswith("the run failed"):
+            return
+        self.folder.mkdir(parents=True, exist_ok=True)
+        seed = int(spec.params.seed)
+        EnsembleResult(spec=spec, base_seed=seed, seeds=[seed], realisations=[realisation]).save(self.path(spec))
+
+
 def ensemble_key(spec: RunSpec, realisations: int) -> str:
     """Identity of an ensemble: the run key of its base spec and the number of realisations."""
     return f"{spec.key()}-R{int(realisations)}"
@@ -553,7 +589,8 @@ def ensemble_key(spec: RunSpec, realisations: int) -> str:
 def run_ensembles(specs: Sequence[RunSpec], realisations: int, *, base_seed: int | None = None,
                   executor=None, cases: Sequence[str] | None = None,
                   progress: Callable[[int, int], None] | None = None,
-                  on_ensemble: Callable[[int, EnsembleResult], None] | None = None) -> list[EnsembleResult]:
+                  on_ensemble: Callable[[int, EnsembleResult], None] | None = None,
+                  cache: RealisationCache | None = None) -> list[EnsembleResult]:
     """Run R realisations of each spec, all as one batch of tasks on ``executor``.
 
     Every ensemble uses the seeds ``realisation_seeds(base_seed, R)`` (``base_seed`` defaults to
@@ -562,7 +599,8 @@ def run_ensembles(specs: Sequence[RunSpec], realisations: int, *, base_seed: int
     (closed at the end); a given executor is left open. ``progress(done, total)`` is called after
     every task, ``on_ensemble(k, ensemble)`` as soon as every realisation of spec ``k`` is in (to
     save it before the batch ends). A task that fails is recorded as a realisation without
-    coefficients.
+    coefficients. With a ``cache``, realisations found in it are not rerun and every new one is
+    stored in it as soon as it is in.
     """
     from .executors import LocalExecutor
 
@@ -583,22 +621,41 @@ def run_ensembles(specs: Sequence[RunSpec], realisations: int, *, base_seed: int
         return EnsembleResult(spec=specs[k].with_seed(bases[k]), base_seed=bases[k], seeds=list(seed_lists[k]),
                               realisations=list(outcomes[starts[k]:starts[k + 1]]), case=cases[k])
 
+    done = 0
+
+    def record(i: int, out: Realisation) -> None:
+        nonlocal done
+        outcomes[i] = out
+        done += 1
+        k = owner[i]
+        missing[k] -= 1
+        if missing[k] == 0:
+            results[k] = finish(k)
+            if on_ensemble is not None:
+                on_ensemble(k, results[k])
+
+    pending = []
+    for i, task in enumerate(tasks):
+        known = cache.get(task) if cache is not None else None
+        if known is not None:
+            record(i, known)
+        else:
+            pending.append(i)
+    if done and progress is not None:
+        progress(done, len(tasks))
+    if not pending:
+        return [r if r is not None else finish(k) for k, r in enumerate(results)]
     own = executor is None
     if own:
         executor = LocalExecutor()
     try:
-        done = 0
-        for i, out in executor.imap(realise, tasks):
+        for j, out in executor.imap(realise, [tasks[i] for i in pending]):
+            i = pending[j]
             if isinstance(out, BaseException):
                 out = Realisation.failed(tasks[i].params.seed, tasks[i].key(), out)
-            outcomes[i] = out
-            done += 1
-            k = owner[i]
-            missing[k] -= 1
-            if missing[k] == 0:
-                results[k] = finish(k)
-                if on_ensemble is not None:
-                    on_ensemble(k, results[k])
+            elif cache is not None:
+                cache.put(tasks[i], out)
+            record(i, out)
             if progress is not None:
                 progress(done, len(tasks))
     finally:
@@ -608,7 +665,8 @@ def run_ensembles(specs: Sequence[RunSpec], realisations: int, *, base_seed: int
 
 
 def run_ensemble(spec: RunSpec, realisations: int, *, base_seed: int | None = None, executor=None,
-                 case: str = "", progress: Callable[[int, int], None] | None = None) -> EnsembleResult:
+                 case: str = "", progress: Callable[[int, int], None] | None = None,
+                 cache: RealisationCache | None = None) -> EnsembleResult:
     """R realisations of one spec (see :func:`run_ensembles`)."""
     return run_ensembles([spec], realisations, base_seed=base_seed, executor=executor, cases=[case],
-                         progress=progress)[0]
+                         progress=progress, cache=cache)[0]

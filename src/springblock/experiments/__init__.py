@@ -25,7 +25,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
-from ..ensemble import EnsembleResult, Ratio, Stat, difference, ensemble_key, run_ensembles
+from ..ensemble import (EnsembleResult, RealisationCache, Ratio, Stat, difference, ensemble_key,
+                        run_ensembles)
 from ..errors import ConfigError
 from ..tasks import RunSpec
 
@@ -275,6 +276,13 @@ class Context:
                         continue
                 except Exception:  # an unreadable cache file is recomputed
                     pass
+            e = self._from_runs(spec, R)
+            if e is not None:  # every realisation finished, the ensemble file not yet written
+                e.case = case
+                e.save(path)
+                out[case] = e
+                self.cached += 1
+                continue
             todo.append((case, spec))
         if todo and self.available_only:
             label = what or "ensembles"
@@ -302,11 +310,29 @@ class Context:
 
             results = run_ensembles([s for _, s in todo], R, base_seed=self.base_seed,
                                     executor=self.executor(), cases=[c for c, _ in todo], progress=progress,
-                                    on_ensemble=save)
+                                    on_ensemble=save, cache=self.run_cache)
             self.runs_done += n_tasks
             for (case, spec), e in zip(todo, results):
                 out[case] = e
         return {case: out[case] for case, _ in cases}
+
+    @property
+    def run_cache(self) -> RealisationCache:
+        """Every finished realisation, kept under ``<out>/ensembles/runs/``: an interrupted batch
+        resumes run by run, and a larger R reuses the realisations of a smaller one."""
+        return RealisationCache(self.ensemble_dir / "runs")
+
+    def _from_runs(self, spec: RunSpec, R: int) -> EnsembleResult | None:
+        from ..tasks import realisation_seeds
+
+        seeds = realisation_seeds(self.base_seed, R)
+        reals = []
+        for s in seeds:
+            r = self.run_cache.get(spec.with_seed(s))
+            if r is None:
+                return None
+            reals.append(r)
+        return EnsembleResult(spec=spec, base_seed=self.base_seed, seeds=seeds, realisations=reals)
 
     def _ensemble_path(self, spec: RunSpec, R: int) -> Path:
         return self.ensemble_dir / f"{ensemble_key(spec, R)}.nc"
