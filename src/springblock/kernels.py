@@ -141,7 +141,8 @@ def _accelerations(px, py, qx, qy, wx, wy, t, B, D, relative, Ks, Vx, Vy, gma, i
             if relative:
                 fx += _pair_sum(D, i, j, 0)
                 fy += _pair_sum(D, i, j, 1)
-            ax[i, j], ay[i, j] = _acceleration(fx, fy, mx, my, qx[i, j], qy[i, j], wx[i, j], wy[i, j], gma, inv_m, fric[i, j], moving[i, j])
+            ax[i, j], ay[i, j] = _acceleration(fx, fy, mx, my, qx[i, j], qy[i, j], wx[i, j], wy[i, j], gma,
+                                               inv_m, fric[i, j], moving[i, j])
 
 
 @nb.njit(inline="always", **_OPTS)
@@ -269,7 +270,8 @@ def _accelerations_from_motor(fmx, fmy, qx, qy, gma, inv_m, fric, moving, ax, ay
             if relative:
                 fx += _pair_sum(D, i, j, 0)
                 fy += _pair_sum(D, i, j, 1)
-            ax[i, j], ay[i, j] = _acceleration(fx, fy, mx, my, qx[i, j], qy[i, j], qx[i, j], qy[i, j], gma, inv_m, fric[i, j], moving[i, j])
+            ax[i, j], ay[i, j] = _acceleration(fx, fy, mx, my, qx[i, j], qy[i, j], qx[i, j], qy[i, j], gma,
+                                               inv_m, fric[i, j], moving[i, j])
 
 
 # What the last stage of a step made of a moving block (_rk_final).
@@ -434,7 +436,8 @@ def _sparse_rk4(mi, mj, nm, ux, uy, vx, vy, fmx, fmy, t, h, l, kax, kdg, gmr, gm
             dx, dy = _block_damping(vx, vy, i, j, nx, ny, gmr)
             fx += dx
             fy += dy
-        kx[i, j], ky[i, j] = _acceleration(fx, fy, mx, my, vx[i, j], vy[i, j], vx[i, j], vy[i, j], gma, inv_m, fric[i, j], moving[i, j])
+        kx[i, j], ky[i, j] = _acceleration(fx, fy, mx, my, vx[i, j], vy[i, j], vx[i, j], vy[i, j], gma, inv_m,
+                                           fric[i, j], moving[i, j])
     for k in range(nm):
         i = mi[k]
         j = mj[k]
@@ -457,17 +460,15 @@ def _sparse_rk4(mi, mj, nm, ux, uy, vx, vy, fmx, fmy, t, h, l, kax, kdg, gmr, gm
             if stage == 0:
                 fx, fy, mx, my = _sparse_force(pax, pay, qax, qay, i, j, t + h2, nx, ny, l, kax, kdg,
                                                gmr, relative, Ks, Vx, Vy)
-                if hold:
-                    kx[i, j], ky[i, j] = _acceleration(fx, fy, mx, my, qax[i, j], qay[i, j], vx[i, j], vy[i, j], gma, inv_m, fric[i, j], moving[i, j])
-                else:
-                    kx[i, j], ky[i, j] = _acceleration(fx, fy, mx, my, qax[i, j], qay[i, j], qax[i, j], qay[i, j], gma, inv_m, fric[i, j], moving[i, j])
+                sx = qax[i, j]
+                sy = qay[i, j]
             else:
                 fx, fy, mx, my = _sparse_force(pbx, pby, qbx, qby, i, j, t + h2, nx, ny, l, kax, kdg,
                                                gmr, relative, Ks, Vx, Vy)
-                if hold:
-                    kx[i, j], ky[i, j] = _acceleration(fx, fy, mx, my, qbx[i, j], qby[i, j], vx[i, j], vy[i, j], gma, inv_m, fric[i, j], moving[i, j])
-                else:
-                    kx[i, j], ky[i, j] = _acceleration(fx, fy, mx, my, qbx[i, j], qby[i, j], qbx[i, j], qby[i, j], gma, inv_m, fric[i, j], moving[i, j])
+                sx = qbx[i, j]
+                sy = qby[i, j]
+            kx[i, j], ky[i, j] = _acceleration(fx, fy, mx, my, sx, sy, vx[i, j] if hold else sx,
+                                               vy[i, j] if hold else sy, gma, inv_m, fric[i, j], moving[i, j])
         for k in range(nm):
             i = mi[k]
             j = mj[k]
@@ -497,10 +498,10 @@ def _sparse_rk4(mi, mj, nm, ux, uy, vx, vy, fmx, fmy, t, h, l, kax, kdg, gmr, gm
         j = mj[k]
         fx, fy, mx, my = _sparse_force(pax, pay, qax, qay, i, j, t + h, nx, ny, l, kax, kdg, gmr,
                                        relative, Ks, Vx, Vy)
-        if hold:
-            kx[i, j], ky[i, j] = _acceleration(fx, fy, mx, my, qax[i, j], qay[i, j], vx[i, j], vy[i, j], gma, inv_m, fric[i, j], moving[i, j])
-        else:
-            kx[i, j], ky[i, j] = _acceleration(fx, fy, mx, my, qax[i, j], qay[i, j], qax[i, j], qay[i, j], gma, inv_m, fric[i, j], moving[i, j])
+        sx = qax[i, j]
+        sy = qay[i, j]
+        kx[i, j], ky[i, j] = _acceleration(fx, fy, mx, my, sx, sy, vx[i, j] if hold else sx,
+                                           vy[i, j] if hold else sy, gma, inv_m, fric[i, j], moving[i, j])
 
 
 @nb.njit(**_OPTS)
