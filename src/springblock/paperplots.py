@@ -72,6 +72,36 @@ def time_series_figure(ensembles: Sequence, labels: Sequence[str], path, suptitl
     return save_figure(fig, path)
 
 
+def damping_scan_figure(ratios: Sequence[float], sd: Sequence, slip_max: Sequence, path, title: str,
+                        paper: Sequence[float] = (1e-4, 1e-3)) -> Path:
+    """Late-kinetic standard deviation of mu(t) (left) and largest fraction of contact blocks
+    slipping at once (right) against the relative damping gamma/omega, log axis; the paper's
+    values marked."""
+    fig = new_figure(9.0, 3.8)
+    axes = fig.subplots(1, 2)
+    for ax, stats, ylabel in ((axes[0], sd, r"sd of $\mu(t)$, late kinetic phase"),
+                              (axes[1], [_scaled(x, 100) for x in slip_max], "largest % of blocks slipping at once")):
+        _ebar(ax, ratios, stats, color="C0", marker="o")
+        for r in paper:
+            ax.axvline(r, color="0.6", ls=":", lw=1.0)
+        ax.set_xscale("log")
+        ax.set_xlabel(r"relative damping $\gamma/\omega$")
+        ax.set_ylabel(ylabel)
+        ax.set_ylim(bottom=0)
+    axes[0].text(paper[-1], 0.98, " the paper's values", transform=axes[0].get_xaxis_transform(), va="top",
+                 fontsize="small", color="0.4")
+    fig.suptitle(title, fontsize="medium")
+    return save_figure(fig, path)
+
+
+class _scaled:
+    """A mean/sem pair times a factor (for plotting a Stat in other units)."""
+
+    def __init__(self, stat, factor: float):
+        self.mean = stat.mean * factor
+        self.sem = stat.sem * factor
+
+
 def _pm(stat) -> str:
     if stat.n == 0:
         return "n/a"

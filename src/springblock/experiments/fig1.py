@@ -247,11 +247,15 @@ def fig1b(ctx):
     def spec(N, r):
         return RunSpec(_fig1_params(N, kin, damping_mode="relative").with_damping_ratio(r), "smooth")
 
-    cases = [("gamma/omega=1e-3, N=%d" % n, spec(n, 1e-3)), ("gamma/omega=1e-4, N=%d" % n, spec(n, 1e-4)),
-             ("gamma/omega=1e-3, N=%d" % n_big, spec(n_big, 1e-3))]
-    ens = ctx.ensembles(cases, R, name)
+    cases = [(_case(1e-3, n), spec(n, 1e-3)), (_case(1e-4, n), spec(n, 1e-4)), (_case(1e-3, n_big), spec(n_big, 1e-3))]
+    # Beyond the paper: the same runs over a range of relative damping, to find where this model
+    # shows the collective slips the paper reports at 1e-3 (and the strongest case at N = n_big).
+    scan = [(_case(r, n), spec(n, r)) for r in SCAN if r not in (1e-3, 1e-4)]
+    strong = [(_case(STRONG, n_big), spec(n_big, STRONG))]
+    all_ens = ctx.ensembles(cases + scan + strong, R, name)
+    ens = {c: all_ens[c] for c, _ in cases}
     d = ctx.fig_dir(name)
-    files = save_figure_data(ctx, name, ens)
+    files = save_figure_data(ctx, name, all_ens)
     labels = [f"(a) relative, $\\gamma/\\omega$ = $10^{{-3}}$, N = {n}",
               f"(b) relative, $\\gamma/\\omega$ = $10^{{-4}}$, N = {n}",
               f"(c) relative, $\\gamma/\\omega$ = $10^{{-3}}$, N = {n_big}"]
@@ -276,8 +280,52 @@ def fig1b(ctx):
               f"(N={n_big}); largest fraction slipping at once {fmt(mx_a)} vs {fmt(mx_c)}",
               verdict_from([compare(sd_a, sd_c), compare(mx_a, mx_c)])),
     ]
+    scan_files, scan_table, scan_notes = _damping_scan(ctx, name, all_ens, n, n_big, R)
+    files += scan_files
     setup = [f"smooth, P = 0.1 MPa, v = 0.1 cm/s, relative damping gamma/omega = 1e-3 and 1e-4 at N = {n}, "
              f"1e-3 at N = {n_big}" + ("" if n_big == 80 else f" (the paper: N = 80; size '{ctx.size}')"),
-             f"kinetic phase {kin * 1e3:g} ms; {R} realisations"]
-    files.append(write_summary(ctx, name, "relative damping", setup, _table(ens), checks))
+             f"kinetic phase {kin * 1e3:g} ms; {R} realisations",
+             f"beyond the paper: relative gamma/omega in {list(SCAN)} at N = {n}, and {STRONG:g} at N = {n_big} "
+             f"({name}_scan.png, {name}_strong.png)"]
+    files.append(write_summary(ctx, name, "relative damping", setup, _table(ens) + [""] + scan_table, checks,
+                               scan_notes))
     return FigureOutput(name, files, checks=checks)
+
+
+# Relative damping scanned in fig1b (gamma/omega), and the value shown at both mesh sizes.
+SCAN = (1e-4, 1e-3, 1e-2, 0.1, 0.3, 1.0, 3.0)
+STRONG = 1.0
+
+
+def _case(ratio: float, N: int) -> str:
+    return f"gamma/omega={ratio:g}, N={N}"
+
+
+def _damping_scan(ctx, name, ens, n, n_big, R):
+    """The scan's figures, table and notes: where, in gamma/omega, collective slips appear."""
+    def case(r, N):
+        return ens[_case(r, N)]
+
+    scan = [case(r, n) for r in SCAN]
+    late = [e.late_kinetic() for e in scan]
+    d = ctx.fig_dir(name)
+    files = [pp.damping_scan_figure(SCAN, [sd for sd, _ in late], [mx for _, mx in late], d / f"{name}_scan.png",
+                                    f"Relative damping in this model, N = {n}, {R} realisations (mean ± s.e.)"),
+             pp.time_series_figure([case(STRONG, n), case(STRONG, n_big)],
+                                   [f"relative, $\\gamma/\\omega$ = {STRONG:g}, N = {n}",
+                                    f"relative, $\\gamma/\\omega$ = {STRONG:g}, N = {n_big}"],
+                                   d / f"{name}_strong.png",
+                                   suptitle=f"Relative damping {STRONG:g} (beyond the paper's values), P = 0.1 MPa, "
+                                            f"v = 0.1 cm/s (realisation 1 of {R})")]
+    table = ["relative damping scan (second half of the kinetic phase):"]
+    for r, e, (sd, mx) in zip(SCAN, scan, late):
+        table.append(f"  gamma/omega={r:<7g} N={n}: sd of mu(t) {fmt(sd, 4)}, largest fraction slipping {fmt(mx)}, "
+                     f"(mu_s)_M {fmt(e.mu_s, 4)}, (mu_d)_M {fmt(e.mu_d, 4)}")
+    sd_b, mx_b = case(STRONG, n_big).late_kinetic()
+    table.append(f"  gamma/omega={STRONG:<7g} N={n_big}: sd of mu(t) {fmt(sd_b, 4)}, largest fraction slipping "
+                 f"{fmt(mx_b)}, (mu_s)_M {fmt(case(STRONG, n_big).mu_s, 4)}")
+    big = [r for r, (_, mx) in zip(SCAN, late) if mx.n and mx.mean > 0.15]
+    notes = [f"collective slips (more than 15 % of the contact blocks slipping at once late in the kinetic phase) "
+             f"appear in this model at relative gamma/omega {big or 'none of the scanned values'}"
+             + (f", {big[0] / 1e-3:g} times the paper's 1e-3" if big else "")]
+    return files, table, notes
