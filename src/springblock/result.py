@@ -41,8 +41,9 @@ class Result:
     series : dict of 1-D arrays
         ``time`` [s], ``mu``, ``ffx``/``ffy`` total friction force [N], ``slx``/``sly`` force on
         the slider [N], ``slip`` fraction slipping, ``ever`` fraction slipped at least once.
-    snapshots : dict label -> (time [s], array (7, nx, ny))
-        planes ux, uy [m], vx, vy [m/s], fx, fy (F_mot) [N], slipping (0/1); labels ``peak``,
+    snapshots : dict label -> (time [s], float32 array (7, nx, ny))
+        planes ux, uy [m], vx, vy [m/s], fx, fy (F_mot) [N], slipping (0/1), in single precision
+        (fields for maps and movies; the coefficients come from double-precision sums); labels ``peak``,
         ``full_detachment`` and ``t=<time>s`` for requested times.
     stats : dict
         run statistics (steps, skipped steps, wall time, ...), see :func:`springblock.engine.simulate`.
