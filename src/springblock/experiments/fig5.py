@@ -178,15 +178,15 @@ def static_checks(ser, ngs) -> list[Check]:
                             "not tested at this size (needs at least three sizes)"))
     # (3) transversal above longitudinal at small n_g, reversed at large n_g
     small = [g for g in ngs if g <= 2]
-    large = [g for g in ngs if g >= max(6, ngs[-1] // 2)] or ngs[-1:]
+    large = [g for g in ngs if g >= max(6, ngs[-1] // 2)]
     s_small = [compare(_at(ser, "transversal_grooves", g), _at(ser, "longitudinal_grooves", g)) for g in small]
     s_large = [compare(_at(ser, "longitudinal_grooves", g), _at(ser, "transversal_grooves", g)) for g in large]
     nums = "; ".join(f"n_g={g}: T {_at(ser, 'transversal_grooves', g).format(3)} vs L "
                      f"{_at(ser, 'longitudinal_grooves', g).format(3)}" for g in sorted(set(small + large)))
     checks.append(Check("Fig 5a: transversal grooves above longitudinal at small n_g (<= 2)", nums,
-                        verdict_from(s_small)))
-    checks.append(Check(f"Fig 5a: longitudinal above transversal at large n_g ({large})", nums,
-                        verdict_from(s_large)))
+                        verdict_from(s_small) if small else "not tested at this size (needs n_g <= 2)"))
+    checks.append(Check(f"Fig 5a: longitudinal above transversal at large n_g ({large or '>= 6'})", nums,
+                        verdict_from(s_large) if large else "not tested at this size (needs n_g >= 6)"))
     # (4) cavities lowest for n_g <= 4
     signs, parts = [], []
     for g in [g for g in ngs if g <= 4]:
@@ -206,7 +206,8 @@ def static_checks(ser, ngs) -> list[Check]:
             + f"; n_g={g1}: P {p1.format(3)} vs " + ", ".join(f"{SHORT[s]} {_at(ser, s, g1).format(3)}"
                                                              for s in STRUCTURES if s != "square_pillars"))
     checks.append(Check(f"Fig 5a: square pillars highest at the smallest n_g ({g0})", nums, verdict_from(hi, 1)))
-    checks.append(Check(f"Fig 5a: square pillars lowest at the largest n_g ({g1})", nums, verdict_from(lo, -1)))
+    checks.append(Check(f"Fig 5a: square pillars lowest at the largest n_g ({g1})", nums,
+                        verdict_from(lo, -1) if g1 >= 6 else "not tested at this size (needs n_g >= 6)"))
     return checks
 
 
