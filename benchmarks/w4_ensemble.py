@@ -37,7 +37,7 @@ def main(argv=None):
     ap.add_argument("--start-method", default=None, choices=["fork", "spawn", "forkserver"],
                     help="how the pool starts its workers (default: LocalExecutor's choice)")
     a = ap.parse_args(argv)
-    repeats = a.repeats or (1 if a.quick else 3)
+    repeats = a.repeats or (1 if a.quick else 5)
 
     import springblock as sb
     from springblock.executors import LocalExecutor, SerialExecutor
