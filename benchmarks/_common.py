@@ -245,6 +245,21 @@ def raw_advance(run, n_stop: int, kernel=None) -> int:
     return st.step
 
 
+def run_all(executor, fn, items) -> tuple[dict, float]:
+    """``{index: result}`` of ``fn`` over ``items`` on ``executor`` (closed afterwards) and the
+    wall time to its last result; the first failure is raised."""
+    t0 = time.perf_counter()
+    try:
+        out = dict(executor.imap(fn, items))
+    finally:
+        executor.close()
+    dt = time.perf_counter() - t0
+    bad = [v for v in out.values() if isinstance(v, BaseException)]
+    if bad:
+        raise bad[0]
+    return out, dt
+
+
 def set_threads(threads: int) -> None:
     import numba
 

@@ -19,9 +19,7 @@ whether the coefficients converge regardless. The runs go on a LocalExecutor (al
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import time
 
 import _common as C
 
@@ -79,16 +77,7 @@ def main(argv=None):
         p = p.replace(kinetic_duration=1e-4)
     seeds = realisation_seeds(0, nseeds)
     specs = [RunSpec(p.replace(time_step=h, seed=s)) for h in hs for s in seeds]
-    t0 = time.perf_counter()
-    ex = LocalExecutor(a.workers)
-    try:
-        out = dict(ex.imap(_task, specs))
-    finally:
-        ex.close()
-    wall = time.perf_counter() - t0
-    bad = [v for v in out.values() if isinstance(v, BaseException)]
-    if bad:
-        raise bad[0]
+    out, wall = C.run_all(LocalExecutor(a.workers), _task, specs)
     by = {(r["h"], r["seed"]): r for r in out.values()}
 
     lines = [f"N={a.n}, {nseeds} seeds, full detachment + {p.kinetic_duration * 1e3:g} ms; "

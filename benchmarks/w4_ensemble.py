@@ -51,17 +51,9 @@ def main(argv=None):
     specs = [base.with_seed(s) for s in realisation_seeds(0, a.realisations)]
 
     def timed(make):
-        t0 = time.perf_counter()
-        ex = make()
-        try:
-            out = dict(ex.imap(execute, specs))
-        finally:
-            ex.close()
-        dt = time.perf_counter() - t0
-        bad = [v for v in out.values() if isinstance(v, BaseException)]
-        if bad:
-            raise bad[0]
-        return dt, [(out[i].mu_s, out[i].mu_d) for i in range(len(specs))]
+        t0 = time.perf_counter()  # the pool's creation (start-up) is part of the time
+        out, _ = C.run_all(make(), execute, specs)
+        return time.perf_counter() - t0, [(out[i].mu_s, out[i].mu_d) for i in range(len(specs))]
 
     res = {"serial": [], "pool": []}
     loads = {"serial": [], "pool": []}

@@ -326,9 +326,10 @@ class Context:
         from ..tasks import realisation_seeds
 
         seeds = realisation_seeds(self.base_seed, R)
+        cache = self.run_cache
         reals = []
         for s in seeds:
-            r = self.run_cache.get(spec.with_seed(s))
+            r = cache.get(spec.with_seed(s))
             if r is None:
                 return None
             reals.append(r)

@@ -92,38 +92,32 @@ def _at(series, s, ng):
     return None
 
 
-@register("fig5a", "normalised static coefficient against n_g for the four single-level structures")
-def fig5a(ctx):
-    name = "fig5a"
+def _figure(ctx, name: str, which: str, title: str, check) -> FigureOutput:
+    """Figure 5a (``which`` = "mu_s") or 5b ("mu_d") from the shared runs."""
     n, ngs, R, kin, ens = _run(ctx)
-    ser = _series(ens, ngs, "mu_s")
+    ser = _series(ens, ngs, which)
     d = ctx.fig_dir(name)
     files = _files(ctx, name, ens)
-    files.append(pp.normalised_vs_ng_figure(ser, d / f"{name}.png", r"$(\mu_s)_M$ / $(\mu_s)_M$ smooth",
-                                            f"Fig. 5a: normalised static friction, {n} x {n}, {R} realisations"))
-    checks = static_checks(ser, ngs)
+    tex = {"mu_s": r"\mu_s", "mu_d": r"\mu_d"}[which]
+    files.append(pp.normalised_vs_ng_figure(ser, d / f"{name}.png", rf"$({tex})_M$ / $({tex})_M$ smooth",
+                                            f"Fig. {name[3:]}: normalised {title} friction, {n} x {n}, "
+                                            f"{R} realisations"))
+    checks = check(ser, ngs)
     table = [f"smooth: (mu_s)_M = {fmt(ens['smooth'].mu_s, 4)}, (mu_d)_M = {fmt(ens['smooth'].mu_d, 4)}"]
-    table += _table(ser, "mu_s") + ["", "raw coefficients:"] + ensemble_table(ens)
-    files.append(write_summary(ctx, name, "normalised (mu_s)_M against n_g", _setup_lines(ctx, n, ngs, R, kin),
+    table += _table(ser, which) + ["", "raw coefficients:"] + ensemble_table(ens)
+    files.append(write_summary(ctx, name, f"normalised ({which})_M against n_g", _setup_lines(ctx, n, ngs, R, kin),
                                table, checks))
     return FigureOutput(name, files, checks=checks)
+
+
+@register("fig5a", "normalised static coefficient against n_g for the four single-level structures")
+def fig5a(ctx):
+    return _figure(ctx, "fig5a", "mu_s", "static", static_checks)
 
 
 @register("fig5b", "normalised dynamic coefficient against n_g for the four single-level structures")
 def fig5b(ctx):
-    name = "fig5b"
-    n, ngs, R, kin, ens = _run(ctx)
-    ser = _series(ens, ngs, "mu_d")
-    d = ctx.fig_dir(name)
-    files = _files(ctx, name, ens)
-    files.append(pp.normalised_vs_ng_figure(ser, d / f"{name}.png", r"$(\mu_d)_M$ / $(\mu_d)_M$ smooth",
-                                            f"Fig. 5b: normalised dynamic friction, {n} x {n}, {R} realisations"))
-    checks = dynamic_checks(ser)
-    table = [f"smooth: (mu_s)_M = {fmt(ens['smooth'].mu_s, 4)}, (mu_d)_M = {fmt(ens['smooth'].mu_d, 4)}"]
-    table += _table(ser, "mu_d") + ["", "raw coefficients:"] + ensemble_table(ens)
-    files.append(write_summary(ctx, name, "normalised (mu_d)_M against n_g", _setup_lines(ctx, n, ngs, R, kin),
-                               table, checks))
-    return FigureOutput(name, files, checks=checks)
+    return _figure(ctx, "fig5b", "mu_d", "dynamic", lambda ser, ngs: dynamic_checks(ser))
 
 
 # ----------------------------------------------------------------------------------------------
