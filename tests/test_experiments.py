@@ -166,6 +166,16 @@ def test_helpers():
     assert edge.sum() == 8 and not interior[2, 3] and interior[0, 0]
 
 
+def test_time_left_from_the_rate_after_the_first_report():
+    from springblock.experiments import format_duration, time_left
+
+    # 10 runs found in the cache at t = 0 (reported at once), then 2 runs every 30 s
+    assert time_left(10, 0.0, 10, 50, 0.0) is None  # no rate yet
+    assert time_left(10, 0.0, 12, 50, 30.0) == pytest.approx(38 * 15.0)
+    assert time_left(10, 0.0, 50, 50, 600.0) == 0.0
+    assert [format_duration(s) for s in (42, 420, 9000)] == ["42 s", "7 min", "2.5 h"]
+
+
 def test_context_validation(tmp_path):
     from springblock.errors import ConfigError
 

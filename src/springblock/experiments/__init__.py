@@ -298,12 +298,17 @@ class Context:
                      f"({len(out)} found in {self.ensemble_dir})")
             t0 = time.perf_counter()
             last = [t0]
+            first: list[tuple[int, float]] = []  # (runs done, time) at the first report
 
             def progress(done, total):
                 now = time.perf_counter()
+                if not first:
+                    first.append((done, now))
                 if done == total or now - last[0] > 20:
                     last[0] = now
-                    self.log(f"  {done}/{total} runs done, {now - t0:.0f} s")
+                    left = time_left(first[0][0], first[0][1], done, total, now)
+                    self.log(f"  {done}/{total} runs done, {now - t0:.0f} s"
+                             + ("" if left is None else f", about {format_duration(left)} left"))
 
             def save(k, e):  # each ensemble is saved as soon as it is complete
                 e.save(self._ensemble_path(todo[k][1], R))
@@ -342,6 +347,28 @@ class Context:
 # ----------------------------------------------------------------------------------------------
 # Shared helpers for recipes
 # ----------------------------------------------------------------------------------------------
+
+def time_left(done0: int, t0: float, done: int, total: int, now: float) -> float | None:
+    """Estimated seconds until ``total`` runs are done, from the rate since the first report.
+
+    ``(done0, t0)`` is the first report of a batch: it counts the runs found in the run cache
+    (reported at once) or the first run, so neither inflates the rate. None until a rate is known.
+    """
+    if done >= total:
+        return 0.0
+    if done <= done0 or now <= t0:
+        return None
+    return (total - done) * (now - t0) / (done - done0)
+
+
+def format_duration(seconds: float) -> str:
+    """``42 s``, ``7 min``, ``2.4 h``: a human duration for progress lines."""
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
+
 
 def write_summary(ctx: Context, name: str, title: str, setup: Sequence[str], table: Sequence[str],
                   checks: Sequence[Check], notes: Sequence[str] = ()) -> Path:
