@@ -10,7 +10,7 @@ import pytest
 import xarray as xr
 
 from springblock import cli
-from springblock.experiments import Context, figures, load_all, videos
+from springblock.experiments import Context, figure_targets, load_all, video_targets
 from springblock.experiments.fig2 import cluster_shape, clusters, front_shape
 from springblock.experiments.fig4 import edge_masks
 from springblock.experiments.fig7 import scaled
@@ -21,8 +21,8 @@ FIGURES = ["fig1a", "fig1aa", "fig1b", "fig2", "fig4", "fig5a", "fig5b", "fig7a"
 
 def test_registry_has_every_target():
     reg = load_all()
-    assert figures() == FIGURES
-    assert videos() == ["video1", "video2", "video3", "video4"]
+    assert figure_targets() == FIGURES
+    assert video_targets() == ["video1", "video2", "video3", "video4"]
     assert set(reg) == set(FIGURES) | {"video1", "video2", "video3", "video4"}
 
 
@@ -144,6 +144,21 @@ def test_video_target_calls_movie_lazily(monkeypatch, tmp_path):
     res = load_all()["video3"].run(ctx)
     assert calls == [("video3", str(tmp_path / "video3"), True)]
     assert res.files == [tmp_path / "video3.mp4"]
+
+
+def test_videos_target_on_the_command_line(monkeypatch, tmp_path):
+    """``springblock paper videos`` makes the four videos (the recipe modules are imported first,
+    as the command line does, so a name clash with the ``videos`` module would show here)."""
+    calls = []
+
+    def paper_video(name, out_dir, quick):
+        calls.append(name)
+        return []
+
+    monkeypatch.setattr("springblock.movie.paper_video", paper_video)
+    load_all()
+    assert cli.main(["paper", "videos", "--quick", "--out", str(tmp_path), "--quiet"]) == 0
+    assert calls == ["video1", "video2", "video3", "video4"]
 
 
 def test_helpers():

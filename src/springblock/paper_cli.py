@@ -63,7 +63,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def resolve_targets(names) -> list[str]:
-    from .experiments import figures, load_all, videos
+    from .experiments import figure_targets, load_all, video_targets
     from .errors import ConfigError
 
     reg = load_all()
@@ -71,9 +71,9 @@ def resolve_targets(names) -> list[str]:
     for n in names:
         key = n.strip().lower()
         if key == "all":
-            chosen = figures()
+            chosen = figure_targets()
         elif key == "videos":
-            chosen = videos()
+            chosen = video_targets()
         elif key in reg:
             chosen = [key]
         else:

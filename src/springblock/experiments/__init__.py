@@ -75,11 +75,15 @@ def load_all() -> dict[str, Experiment]:
     return {e.name: e for e in order}
 
 
-def figures() -> list[str]:
+def figure_targets() -> list[str]:
+    """The figure targets, in the paper's order (what ``springblock paper all`` makes)."""
     return [n for n, e in load_all().items() if e.kind == "figure"]
 
 
-def videos() -> list[str]:
+# Not ``videos()``: the recipe module ``experiments.videos`` takes that name in this package once
+# imported, and a function of the same name would be shadowed by it.
+def video_targets() -> list[str]:
+    """The video targets (what ``springblock paper videos`` makes)."""
     return [n for n, e in load_all().items() if e.kind == "video"]
 
 
