@@ -72,6 +72,27 @@ def test_ratio_error_propagation_by_hand():
     assert math.isnan(ratio((1.0, 0.1), (0.0, 0.1)).value)
 
 
+def test_difference_over_a_shared_reference_matches_monte_carlo():
+    """Two patterns over the same smooth mean: the reference's error enters the difference once,
+    scaled by the difference, as sampling the three means independently shows."""
+    from springblock.ensemble import difference
+
+    (ma, sa), (mb, sb), (m, s) = (0.62, 0.001), (0.61, 0.001), (0.76, 0.004)
+    a, b = ratio((ma, sa), (m, s)), ratio((mb, sb), (m, s))
+    d, se = difference(a, b)
+    rng = np.random.default_rng(5)
+    A, B, M = (rng.normal(mu, sd, 400_000) for mu, sd in ((ma, sa), (mb, sb), (m, s)))
+    assert d == pytest.approx(np.mean(A / M - B / M), abs=1e-5)
+    assert se == pytest.approx(np.std(A / M - B / M), rel=0.02)
+    assert se < 0.5 * math.hypot(a.sem, b.sem)  # the old rule counted the reference's error twice
+    # different references: independent errors, as before
+    c = ratio((mb, sb), (m, 0.003))
+    assert difference(a, c)[1] == pytest.approx(math.hypot(a.sem, c.sem))
+    # a ratio against a fixed number (the smooth level 1) keeps its whole error
+    from springblock.ensemble import Ratio
+    assert difference(a, Ratio(1.0, 0.0))[1] == pytest.approx(a.sem)
+
+
 def test_normalised_by_smooth_ensemble():
     seeds = [1, 2, 3]
     pat = fake(seeds, [0.6, 0.62, 0.64], [0.55, 0.56, 0.57])

@@ -169,10 +169,18 @@ def mean_sem(values: Iterable[float]) -> tuple[float, float]:
 
 @dataclass(frozen=True)
 class Ratio:
-    """A normalised value ``value ± sem``."""
+    """A normalised value ``value ± sem``.
+
+    ``num_sem`` is the part of ``sem`` that comes from the numerator alone and ``reference`` the
+    denominator's ``(mean, sem)``: two ratios over the same reference (patterns normalised by the
+    same smooth ensemble) are compared without counting that reference's error twice
+    (:func:`difference`).
+    """
 
     value: float
     sem: float
+    num_sem: float = math.nan
+    reference: tuple[float, float] | None = None
 
     def format(self, digits: int = 3) -> str:
         if math.isnan(self.value):
@@ -192,13 +200,25 @@ def ratio(num: Stat | tuple[float, float], den: Stat | tuple[float, float]) -> R
     if not (math.isfinite(m1) and math.isfinite(m2)) or m2 == 0:
         return Ratio(math.nan, math.nan)
     r = m1 / m2
+    ref = (float(m2), float(s2))
     if m1 == 0:
-        return Ratio(r, abs(s1 / m2))
-    return Ratio(r, abs(r) * math.sqrt((s1 / m1) ** 2 + (s2 / m2) ** 2))
+        return Ratio(r, abs(s1 / m2), abs(s1 / m2), ref)
+    return Ratio(r, abs(r) * math.sqrt((s1 / m1) ** 2 + (s2 / m2) ** 2), abs(s1 / m2), ref)
 
 
 def difference(a: Stat | Ratio, b: Stat | Ratio) -> tuple[float, float]:
-    """``a - b`` and its standard error (independent errors)."""
+    """``a - b`` and its standard error.
+
+    Errors are independent, except for two ratios over the same reference ``(m, s)``: then
+    ``a - b = (A - B) / m``, whose error is that of ``A - B`` (the numerators' errors) and, to
+    first order, ``|a - b| s / m`` from the shared denominator, not the reference's full error
+    counted once in each ratio.
+    """
+    if (isinstance(a, Ratio) and isinstance(b, Ratio) and a.reference is not None
+            and a.reference == b.reference and math.isfinite(a.num_sem) and math.isfinite(b.num_sem)):
+        d = a.value - b.value
+        m, s = a.reference
+        return d, math.hypot(math.hypot(a.num_sem, b.num_sem), abs(d) * s / abs(m))
     ma, sa = (a.mean, a.sem) if isinstance(a, Stat) else (a.value, a.sem)
     mb, sb = (b.mean, b.sem) if isinstance(b, Stat) else (b.value, b.sem)
     return ma - mb, math.hypot(sa, sb)
