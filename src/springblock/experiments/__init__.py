@@ -390,7 +390,9 @@ def write_summary(ctx: Context, name: str, title: str, setup: Sequence[str], tab
     lines += ["", "results (mean ± standard error over realisations):"] + [f"  {t}" for t in table]
     if checks:
         lines += ["", f"claims of MODEL.md section 10 (a difference counts when it exceeds "
-                      f"{SIGNIFICANCE:g} combined standard errors):"]
+                      f"{SIGNIFICANCE:g} combined standard errors; between two values normalised by the "
+                      "same smooth ensemble, its error counts once, scaled by the difference, so such a "
+                      "difference can be significant where the two error bars overlap):"]
         lines += [c.format() for c in checks]
     notes = list(notes)
     if ctx.size == "tiny":
