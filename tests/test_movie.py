@@ -209,3 +209,22 @@ def test_failed_render_leaves_no_file(result, tmp_path, monkeypatch, suffix):
     with pytest.raises(KeyboardInterrupt):
         movie.write_movie(movie.frames_from_result(result), tmp_path / f"m{suffix}", size=SMALL)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_composite_surface_is_filmed_with_its_maps(tmp_path):
+    # A configuration with [maps] is run with them: the saved result holds the maps' values and
+    # the run's static peak is that of the same run made directly, not that of the uniform one.
+    config = tmp_path / "graded.toml"
+    config.write_text(
+        '[mesh]\nn = 8\n[run]\nseed = 4\n[maps]\nmu_s_mean = {gradient = "x", range = [0.8, 1.2]}\n'
+    )
+    nc = tmp_path / "graded.nc"
+    movie.make_movie(str(config), tmp_path / "graded.gif", frames=3, save_result=nc)
+    back = sb.Result.load(nc)
+    assert back.maps["mu_s_mean"][:, 0] == pytest.approx(np.linspace(0.8, 1.2, 8))
+    assert "with maps of mu_s_mean" in back.attrs["surface_description"]
+    params = sb.Parameters(nx=8, ny=8, seed=4)
+    mapped = sb.simulate(params, maps=sb.Maps(mu_s_mean={"gradient": "x", "range": [0.8, 1.2]}))
+    assert back.coefficients.t_peak == mapped.coefficients.t_peak
+    assert back.coefficients.mu_s == mapped.coefficients.mu_s
+    assert sb.simulate(params).coefficients.mu_s != mapped.coefficients.mu_s

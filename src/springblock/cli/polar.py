@@ -80,7 +80,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "--config",
         metavar="CONFIG.toml",
         help="run configuration (as for 'springblock run'); its [surface] and sliding_angle are "
-        "replaced by SURFACE and the scan's angles",
+        "replaced by SURFACE and the scan's angles, its [maps] (a composite surface) are kept, "
+        "the same at every angle",
     )
     p.add_argument(
         "--set",
@@ -88,7 +89,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="override a parameter as 'springblock run --set' does (repeatable, in order, before --n)",
+        help="override a parameter or a map (maps.NAME=VALUE) as 'springblock run --set' does "
+        "(repeatable, in order, before --n)",
     )
     p.add_argument(
         "--seed", type=int, metavar="N", help="base seed of the realisations (default: the config's, 0)"
@@ -113,7 +115,7 @@ def cmd_polar(args: argparse.Namespace) -> int:
     rc = cfg.load(args.config, overrides, args.seed)
     surface = cfg.surface_table(args.surface, Path.cwd())
     # Every input is checked here, before an executor is started or a file is written.
-    specs = polar_specs(surface, args.angles, params=rc.params, realisations=args.realisations)
+    specs = polar_specs(surface, args.angles, params=rc.params, realisations=args.realisations, maps=rc.maps)
     if rc.params.sliding_angle != 0:
         warn(
             f"sliding_angle = {rc.params.sliding_angle:g} deg of the configuration is replaced "
@@ -125,7 +127,8 @@ def cmd_polar(args: argparse.Namespace) -> int:
     p = rc.params
     say(
         f"polar: {len(specs)} angles x {args.realisations} realisations = {total} runs of "
-        f"{args.surface} on {p.nx} x {p.ny} blocks; finished runs are kept in {args.out / 'runs'}/"
+        f"{args.surface}{' with maps of ' + ', '.join(rc.maps.given()) if rc.maps else ''} on "
+        f"{p.nx} x {p.ny} blocks; finished runs are kept in {args.out / 'runs'}/"
     )
     cache = RealisationCache(args.out / "runs")
     executor = make_sweep_executor(
@@ -139,6 +142,7 @@ def cmd_polar(args: argparse.Namespace) -> int:
             args.angles,
             params=rc.params,
             realisations=args.realisations,
+            maps=rc.maps,
             executor=executor,
             cache=cache,
             progress=None if bar is None else lambda done, _total: bar.update(done - bar.n),

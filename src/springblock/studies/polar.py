@@ -3,7 +3,9 @@
 A polar scan runs one ensemble of R realisations per sliding angle theta
 (``Parameters.sliding_angle``: the direction of the slider velocity v (cos theta, sin theta),
 in degrees from the x axis of the mesh; the pattern is never rotated), all under the same base
-seed, so that every angle sees the same R sets of random thresholds. The runs go through
+seed, so that every angle sees the same R sets of random thresholds; per-block maps
+(:class:`~springblock.model.maps.Maps`: a composite or graded surface) are the same at every
+angle, fixed to the mesh as the pattern is. The runs go through
 :func:`~springblock.studies.ensemble.run_ensembles` on any executor and, with a ``cache``,
 through a :class:`~springblock.studies.cache.RealisationCache`: a scan that was stopped resumes
 run by run, and a larger R or more angles rerun only the new runs. It costs R x (number of
@@ -20,7 +22,6 @@ import csv
 import io
 import json
 import math
-import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,9 +34,12 @@ from springblock import surface as _surface
 from springblock.engine.budget import check as check_budget
 from springblock.errors import ConfigError
 from springblock.io import write_text_atomic
+from springblock.model.map_values import check_maps
+from springblock.model.maps import Maps
 from springblock.model.params import Parameters
 from springblock.observe.result import write_netcdf
 from springblock.provenance import source_commit, stamp, version
+from springblock.studies.angles import ANGLE_LIMIT, DEFAULT_ANGLES, MAX_ANGLES, parse_angles
 from springblock.studies.cache import RealisationCache
 from springblock.studies.ensemble import EnsembleResult, RealisationStore, run_ensembles
 from springblock.studies.stats import Stat, ratio
@@ -56,88 +60,6 @@ __all__ = [
 
 # The columns of polar.csv, in order.
 CSV_COLUMNS = ("angle_deg", "mu_s", "mu_s_sem", "mu_d", "mu_d_sem", "realisations")
-# The range of a sliding angle [deg], as Parameters checks it.
-ANGLE_LIMIT = 360.0
-# More angles than this is a mistyped step rather than a scan (0:180:0.001 would be 180 001 runs).
-MAX_ANGLES = 3601
-# The default scan: 0 to 180 deg every 15 deg (13 angles). On a pattern that a half turn maps onto
-# itself, theta + 180 deg is the same run as theta turned round (up to which block has which
-# threshold), so half a turn shows every direction; other patterns need the full turn.
-DEFAULT_ANGLES = "0:180:15"
-# Angles made from a range are rounded to this many decimals, so that 0:1:0.1 gives 0.3 and not
-# 0.30000000000000004, and a range and the list it stands for give the same runs (the same keys).
-_DECIMALS = 9
-_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
-
-
-def parse_angles(text: str | float | Sequence[float]) -> tuple[float, ...]:
-    """The sliding angles [deg] that ``text`` stands for, in order.
-
-    ``"start:stop:step"`` is the grid start, start + step, ... up to stop, stop included when it
-    falls on the grid (``"0:180:15"`` is the 13 angles 0, 15, ..., 180; ``"180:0:-45"`` runs
-    down); ``"0,45,90"`` (or a sequence of numbers) is a list; a single number is one angle.
-    Every angle is in [-360, 360] deg and appears once; a step of 0, a step that leads away from
-    stop, or more than :data:`MAX_ANGLES` angles is a ConfigError.
-    """
-    if isinstance(text, str):
-        values = _parse_text(text.strip())
-    elif isinstance(text, bool):
-        raise ConfigError("angles", f"expected a range start:stop:step or a list, got {text!r}")
-    elif isinstance(text, (int, float, np.integer, np.floating)):
-        values = [float(text)]
-    else:
-        try:
-            values = [_number(v) for v in text]
-        except TypeError:
-            raise ConfigError("angles", f"expected a range start:stop:step or a list, got {text!r}") from None
-    if not values:
-        raise ConfigError("angles", "no angle given; expected e.g. 0:180:15 or 0,45,90")
-    for a in values:
-        if not (math.isfinite(a) and -ANGLE_LIMIT <= a <= ANGLE_LIMIT):
-            raise ConfigError("angles", f"every angle must be in [-360, 360] deg, got {a:g}")
-    seen: set[float] = set()
-    for a in values:
-        if a in seen:
-            raise ConfigError("angles", f"the angle {a:g} deg is given twice; give each angle once")
-        seen.add(a)
-    return tuple(values)
-
-
-def _number(v: Any) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-        raise ConfigError("angles", f"expected numbers (degrees), got {v!r}")
-    return float(v)
-
-
-def _parse_text(text: str) -> list[float]:
-    usage = "expected start:stop:step (e.g. 0:180:15) or a list (e.g. 0,45,90), in degrees"
-    if ":" in text:
-        parts = [p.strip() for p in text.split(":")]
-        if len(parts) != 3 or not all(re.fullmatch(_NUMBER, p) for p in parts):
-            raise ConfigError("angles", f"{usage}, got {text!r}")
-        start, stop, step = (float(p) for p in parts)
-        for name, x in (("start", start), ("stop", stop)):
-            if not (math.isfinite(x) and -ANGLE_LIMIT <= x <= ANGLE_LIMIT):
-                raise ConfigError("angles", f"the {name} {x:g} of {text!r} is outside [-360, 360] deg")
-        if not (math.isfinite(step) and step != 0):
-            raise ConfigError("angles", f"the step of {text!r} must be a number other than 0")
-        span = (stop - start) / step
-        if span < 0:
-            raise ConfigError(
-                "angles",
-                f"the step {step:g} of {text!r} leads away from the stop; give it the sign of stop - start",
-            )
-        # stop is on the grid when span is a whole number up to rounding (0:1:0.1 gives 10.000000000000002)
-        count = math.floor(span + 1e-9) + 1
-        if count > MAX_ANGLES:
-            raise ConfigError("angles", f"{text!r} makes {count} angles, at most {MAX_ANGLES} are allowed")
-        return [round(start + k * step, _DECIMALS) + 0.0 for k in range(count)]  # + 0.0: no -0.0
-    parts = [p.strip() for p in text.split(",")]
-    if not all(re.fullmatch(_NUMBER, p) for p in parts):
-        raise ConfigError("angles", f"{usage}, got {text!r}")
-    if len(parts) > MAX_ANGLES:
-        raise ConfigError("angles", f"{len(parts)} angles given, at most {MAX_ANGLES} are allowed")
-    return [float(p) + 0.0 for p in parts]
 
 
 @dataclass(frozen=True)
@@ -192,8 +114,9 @@ class PolarResult:
     """The ensembles of a polar scan, one per sliding angle, and their files.
 
     ``angles`` [deg] are in the order asked for; ``ensembles[k]`` holds the R realisations at
-    ``angles[k]``; ``surface`` is the canonical ``[surface]`` table and ``params`` the parameters
-    of the scan (their ``sliding_angle`` is that of the first angle); ``attrs`` are extra
+    ``angles[k]``; ``surface`` is the canonical ``[surface]`` table, ``maps`` the per-block maps
+    of every run (empty: none) and ``params`` the parameters of the scan (their
+    ``sliding_angle`` is that of the first angle); ``attrs`` are extra
     attributes kept in ``polar.nc`` (the command line, for instance). ``runs_computed`` and
     ``runs_reused`` say how many runs the scan computed and how many it found in its cache.
     """
@@ -204,6 +127,7 @@ class PolarResult:
     ensembles: list[EnsembleResult]
     base_seed: int
     attrs: dict[str, Any] = field(default_factory=dict)
+    maps: Maps = field(default_factory=Maps)
     runs_computed: int = 0
     runs_reused: int = 0
 
@@ -234,8 +158,12 @@ class PolarResult:
 
     @property
     def description(self) -> str:
-        """The surface in words (:func:`springblock.surface.describe`)."""
-        return _surface.describe(self.surface)
+        """The surface in words (:func:`springblock.surface.describe`), and "with maps of ..."
+        naming the mapped parameters of a composite surface."""
+        text = _surface.describe(self.surface)
+        if self.maps:
+            text += " with maps of " + ", ".join(self.maps.given())
+        return text
 
     # ----- tables -----
     def rows(self) -> list[dict[str, float | int]]:
@@ -338,11 +266,22 @@ class PolarResult:
                 "anisotropy_angle_min_deg": A.angle_min,
                 "anisotropy_definition": "A = max over angles of (mu_s)_M / min over angles of (mu_s)_M; "
                 "sem_A = A sqrt((s_max/m_max)^2 + (s_min/m_min)^2), the two means taken as independent",
+                **self._maps_attrs(),
                 **params,
                 **self.attrs,
             }
         )
         return ds
+
+    def _maps_attrs(self) -> dict[str, str]:
+        """The maps' record in ``polar.nc``, as in a ``result.nc``: their specification (JSON,
+        with the hashes of files and arrays) and one line per map; nothing for a scan without."""
+        if not self.maps:
+            return {}
+        return {
+            "maps": json.dumps(self.maps.fingerprint(), sort_keys=True),
+            "maps_description": self.maps.describe(),
+        }
 
     def summary(self) -> str:
         """Human-readable lines: the setup, a table of both coefficients, the anisotropy, exclusions."""
@@ -355,6 +294,8 @@ class PolarResult:
         for a, s, d in zip(self.angles, self.mu_s, self.mu_d):
             lines.append(f"  {a:>10g}   {s.format():<26s}  {d.format()}")
         lines.append(f"  anisotropy of (mu_s)_M, max / min: {self.anisotropy}")
+        for line in self.maps.describe().splitlines():
+            lines.append(f"  map {line}")
         for a, e in zip(self.angles, self.ensembles):
             for seed, why in e.mu_s.excluded:
                 lines.append(f"  excluded from (mu_s)_M at {a:g} deg: seed {seed}: {why}")
@@ -412,11 +353,13 @@ def polar_specs(
     params: Parameters | None = None,
     realisations: int = 3,
     base_seed: int | None = None,
+    maps: Maps | dict[str, Any] | None = None,
 ) -> list[RunSpec]:
     """The runs of a polar scan, one per angle (with the base seed), every input checked: the
     angles (:func:`parse_angles`), R >= 1, the parameters at every angle, the surface on this
-    mesh and what each run will cost (:mod:`springblock.engine.budget`). Nothing is run; the
-    arguments are those of :func:`polar_scan`."""
+    mesh, the maps on it (shape, values, against the parameters) and what each run will cost
+    (:mod:`springblock.engine.budget`). Nothing is run; the arguments are those of
+    :func:`polar_scan`."""
     if isinstance(realisations, bool) or not isinstance(realisations, (int, np.integer)) or realisations < 1:
         raise ConfigError("realisations", f"must be an integer >= 1, got {realisations!r}")
     thetas = parse_angles(angles)
@@ -425,8 +368,11 @@ def polar_specs(
         raise ConfigError("params", f"expected springblock.Parameters, got {type(params).__name__}")
     if base_seed is not None:
         params = params.replace(seed=int(base_seed))
-    specs = [RunSpec(params.replace(sliding_angle=a), surface) for a in thetas]
+    maps = Maps.from_table(maps)
+    specs = [RunSpec(params.replace(sliding_angle=a), surface, maps=maps) for a in thetas]
     contact = specs[0].contact()  # a surface that cannot be built on this mesh fails here
+    if maps:  # as do maps that do not fit it, before any run (the angle does not enter them)
+        check_maps(specs[0].params, maps.resolve(params.nx, params.ny, contact))
     for spec in specs:  # as does a run too long or too large
         check_budget(spec.params, contact)
     return specs
@@ -439,6 +385,7 @@ def polar_scan(
     params: Parameters | None = None,
     realisations: int = 3,
     base_seed: int | None = None,
+    maps: Maps | dict[str, Any] | None = None,
     executor=None,
     cache: RealisationStore | str | Path | None = None,
     progress: Callable[[int, int], None] | None = None,
@@ -449,14 +396,18 @@ def polar_scan(
     a ``[surface]`` table); ``angles`` [deg] a range or list as :func:`parse_angles` reads it, or a
     sequence of numbers; ``params`` the run's parameters (default: the paper's, N = 120; their
     ``sliding_angle`` is replaced by each angle); ``base_seed`` defaults to ``params.seed``, and
-    every angle uses the same R seeds drawn from it. Every input is checked before anything runs
+    every angle uses the same R seeds drawn from it; ``maps`` (a
+    :class:`~springblock.model.maps.Maps` or a ``[maps]`` table) make it a composite surface,
+    the same maps at every angle. Every input is checked before anything runs
     (:func:`polar_specs`). The R x len(angles) runs are one batch on ``executor`` (default: a
     local pool on all cores, closed at the end; a given one is left open); ``cache`` (a folder or
     a :class:`~springblock.studies.cache.RealisationCache`) keeps every run as soon as it is
     finished, so that the same call again, after an interruption or not, computes only the runs
     it lacks. ``progress(done, total)`` as for :func:`~springblock.studies.ensemble.run_ensembles`.
     """
-    specs = polar_specs(surface, angles, params=params, realisations=realisations, base_seed=base_seed)
+    specs = polar_specs(
+        surface, angles, params=params, realisations=realisations, base_seed=base_seed, maps=maps
+    )
     thetas = tuple(spec.params.sliding_angle for spec in specs)
     store = RealisationCache(cache) if isinstance(cache, (str, Path)) else cache
     hits_before = getattr(store, "hits", 0)
@@ -475,6 +426,7 @@ def polar_scan(
         angles=thetas,
         ensembles=ensembles,
         base_seed=int(specs[0].params.seed),
+        maps=specs[0].maps,
         runs_computed=len(specs) * int(realisations) - reused,
         runs_reused=reused,
     )

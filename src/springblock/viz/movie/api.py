@@ -75,9 +75,17 @@ def make_movie(
             _check_result_path(save_result)
         contact = rc.contact()
         result = simulate_for_movie(
-            rc.params, contact, frames=frames or DEFAULT_FRAMES, window=win, progress=progress, say=say
+            rc.params,
+            contact,
+            frames=frames or DEFAULT_FRAMES,
+            window=win,
+            progress=progress,
+            say=say,
+            maps=rc.maps,  # a composite surface is filmed as it is run
         )
-        result.attrs["surface_description"] = describe(rc.surface)
+        result.attrs["surface_description"] = describe(rc.surface) + (
+            " with maps of " + ", ".join(rc.maps.given()) if rc.maps else ""
+        )
         if save_result is not None:
             result.save(save_result)
             say(f"wrote {save_result}")

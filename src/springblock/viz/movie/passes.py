@@ -40,8 +40,11 @@ def simulate_for_movie(
     window: tuple[float, float] | None = None,
     progress: bool = False,
     say: Callable[[str], None] | None = None,
+    maps=None,
 ):
-    """Run ``params`` with ``frames`` snapshots over the rupture window; return the Result.
+    """Run ``params`` (on the mask ``contact``, with the per-block ``maps``, a
+    :class:`~springblock.model.maps.Maps` or None) with ``frames`` snapshots over the rupture
+    window; return the Result.
 
     With ``window=None`` the window comes from a first pass (see the module docstring) and the
     second pass is checked to repeat it step for step; with an explicit (t0, t1) only one pass
@@ -65,7 +68,7 @@ def simulate_for_movie(
     first = None
     if window is None:
         say("pass 1/2: locating the static peak and full detachment")
-        run = Run(params.replace(snapshot_times=()), contact)
+        run = Run(params.replace(snapshot_times=()), contact, maps=maps)
         _advance(run, None, progress, "pass 1/2")  # the kernel returns at full detachment
         first = run.result()
         c = first.coefficients
@@ -79,7 +82,7 @@ def simulate_for_movie(
             f"window {window[0] * MS:.5g} - {window[1] * MS:.5g} ms"
         )
     times = frame_times(window, frames)
-    run = Run(params.replace(snapshot_times=times), contact)
+    run = Run(params.replace(snapshot_times=times), contact, maps=maps)
     last = int(run.snap_steps[-1]) if len(run.snap_steps) else 0
     say(("pass 2/2: " if first is not None else "") + f"{len(run.snap_steps)} snapshots")
     _advance(run, last + 1, progress, "pass 2/2" if first is not None else "run")
@@ -104,7 +107,8 @@ def check_repeat(first, second) -> None:
     if not math.isclose(a["mu_peak"], b["mu_peak"], rel_tol=1e-12, abs_tol=0.0):
         problems.append(f"mu_peak {a['mu_peak']!r} != {b['mu_peak']!r}")
     n = min(len(first.series["mu"]), len(second.series["mu"]))
-    if not np.array_equal(first.series["mu"][:n], second.series["mu"][:n], equal_nan=True):
+    # to rounding: a snapshot step inside a skipped interval differs in the last bit (above)
+    if not np.allclose(first.series["mu"][:n], second.series["mu"][:n], rtol=1e-12, atol=0.0, equal_nan=True):
         problems.append("mu(t) series differ")
     if problems:
         warnings.warn(
