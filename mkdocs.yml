@@ -46,6 +46,7 @@ nav:
       - Comparing patterns with error bars: tutorials/02_comparing_patterns.py
       - Reading a result file with xarray: tutorials/03_reading_results.py
       - A hierarchical surface in every direction: tutorials/04_every_direction.py
+      - A composite surface in every direction: tutorials/05_composite_surface.py
   - Concepts: concepts.md
   - How-to guides:
       - howto/index.md
