@@ -100,14 +100,22 @@ def test_command_takes_the_maps_of_the_configuration(tmp_path, capsys):
     config = tmp_path / "composite.toml"
     config.write_text(
         "[mesh]\nn = 8\n[load]\nslider_velocity = 5e-3\n[run]\nkinetic_duration = 2e-5\n"
+        '[surface]\npattern = "square_pillars"\nn = 2\n'
         '[maps]\nyoungs_modulus = {regions = {contact = "20 MPa", free = "5 MPa"}}\n'
     )
     out = tmp_path / "scan"
-    args = ["polar", "square_pillars:n=2", "--angles", "0,90", "--config", str(config)]
+    # without SURFACE: the configuration's surface
+    args = ["polar", "--angles", "0,90", "--config", str(config)]
     assert main([*args, "--workers", "1", "--no-progress", "--out", str(out)]) == 0
     assert "with maps of youngs_modulus" in capsys.readouterr().out
     with xr.open_dataset(out / "polar.nc", engine="h5netcdf") as ds:
         assert "regions" in ds.attrs["maps"] and ds.attrs["param_nx"] == 8
+        assert json.loads(ds.attrs["surface"]) == {"pattern": "square_pillars", "n_g": 2, "n_p": 2}
+    # SURFACE replaces it, and the maps' regions follow the new surface: other runs
+    other = tmp_path / "grooves"
+    assert main([*args, "transversal_grooves:n=2", "--workers", "1", "--quiet", "--out", str(other)]) == 0
+    with xr.open_dataset(other / "polar.nc", engine="h5netcdf") as ds:
+        assert json.loads(ds.attrs["surface"])["pattern"] == "transversal_grooves"
     # a bad map given on the command line: one line, exit status 2, nothing written
     bad = tmp_path / "bad"
     assert main([*args, "--set", "maps.density=-3", "--out", str(bad)]) == 2

@@ -1,6 +1,6 @@
 """The ``springblock polar`` command: friction in every direction, (mu_s)_M and (mu_d)_M against theta.
 
-    springblock polar SURFACE [--angles 0:180:15] [--n N] [--realisations R] [--out DIR]
+    springblock polar [SURFACE] [--angles 0:180:15] [--n N] [--realisations R] [--out DIR]
                       [--config CONFIG.toml] [--set KEY=VALUE ...] [--seed N]
                       [--workers N | --scheduler ADDRESS | --dask-workers N] [--no-progress] [--quiet]
 
@@ -47,9 +47,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "surface",
+        nargs="?",
         metavar="SURFACE",
         help="contact pattern, as for 'springblock surface show' (smooth, transversal_grooves:n=4, "
-        "square_pillars:n_g=4,n_p=2, s6_10_4, a mask file, ...)",
+        "square_pillars:n_g=4,n_p=2, s6_10_4, a mask file, ...); default: the [surface] of "
+        "--config, else smooth",
     )
     p.add_argument(
         "--angles",
@@ -79,9 +81,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument(
         "--config",
         metavar="CONFIG.toml",
-        help="run configuration (as for 'springblock run'); its [surface] and sliding_angle are "
-        "replaced by SURFACE and the scan's angles, its [maps] (a composite surface) are kept, "
-        "the same at every angle",
+        help="run configuration (as for 'springblock run'); its sliding_angle is replaced by the "
+        "scan's angles and its [surface] by SURFACE if given; its [maps] (a composite surface) "
+        "are kept, the same at every angle",
     )
     p.add_argument(
         "--set",
@@ -109,11 +111,13 @@ def cmd_polar(args: argparse.Namespace) -> int:
     from springblock.studies.cache import RealisationCache
     from springblock.studies.polar import polar_scan, polar_specs
     from springblock.studies.sweep import make_sweep_executor
+    from springblock.surface import describe
 
     say = messenger(args.quiet)
     overrides = [*args.overrides, *([f"n={args.n}"] if args.n is not None else [])]
     rc = cfg.load(args.config, overrides, args.seed)
-    surface = cfg.surface_table(args.surface, Path.cwd())
+    surface = rc.surface if args.surface is None else cfg.surface_table(args.surface, Path.cwd())
+    name = args.surface or describe(surface)
     # Every input is checked here, before an executor is started or a file is written.
     specs = polar_specs(surface, args.angles, params=rc.params, realisations=args.realisations, maps=rc.maps)
     if rc.params.sliding_angle != 0:
@@ -127,7 +131,7 @@ def cmd_polar(args: argparse.Namespace) -> int:
     p = rc.params
     say(
         f"polar: {len(specs)} angles x {args.realisations} realisations = {total} runs of "
-        f"{args.surface}{' with maps of ' + ', '.join(rc.maps.given()) if rc.maps else ''} on "
+        f"{name}{' with maps of ' + ', '.join(rc.maps.given()) if rc.maps else ''} on "
         f"{p.nx} x {p.ny} blocks; finished runs are kept in {args.out / 'runs'}/"
     )
     cache = RealisationCache(args.out / "runs")
@@ -156,7 +160,7 @@ def cmd_polar(args: argparse.Namespace) -> int:
             bar.close()
         executor.close()
     wall = time.perf_counter() - t0
-    result.write(args.out, command=command_line(getattr(args, "argv", ["polar", args.surface])))
+    result.write(args.out, command=command_line(getattr(args, "argv", ["polar", name])))
     say(result.summary())
     say(
         f"{result.runs_computed} runs computed, {result.runs_reused} found in {args.out / 'runs'}/ "
