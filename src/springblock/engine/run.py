@@ -335,6 +335,7 @@ def kernel_constants(
         damping_law=damping.code,
         bond_damped=damping.function is not None,
         gamma_m=gamma_m,
+        damping_pull=bool(params.neighbour_pull),
         redraw=bool(params.redraw_on_restick),
         seed=int(params.seed),
         h=float(params.time_step),

@@ -93,6 +93,11 @@ class Parameters:
     damping_mode : str
         ``"absolute"``: F_d,i = -gamma m v_i (default); ``"relative"``:
         F_d,i = -gamma m sum_j (v_i - v_j) over the 8 neighbours.
+    neighbour_pull : bool
+        With relative damping only: a stuck contact block feels the damping pull of its moving
+        neighbours, gamma m sum_j v_j, in its detachment test and in the static friction that
+        holds it (docs/model.md section 4). Default False: a stuck block's damping force is not
+        computed, as in the paper's text. Not with quiet stepping.
     time_step : float
         RK4 step h [s]. Default 1e-8 s.
     duration : float or None
@@ -142,6 +147,7 @@ class Parameters:
     hold_on_reversal: bool = True
     damping: float = 5e5
     damping_mode: str = "absolute"
+    neighbour_pull: bool = False
     time_step: float = 1e-8
     duration: float | None = None
     kinetic_duration: float = 4e-4
@@ -457,6 +463,17 @@ def _validate(p: Parameters) -> None:
     _check(p.quiet_step <= q_max, "quiet_step", f"allowed range 1 <= quiet_step <= {q_max} (RK4 limit / 2)")
     _check(0.0 < p.quiet_margin < 1.0, "quiet_margin", f"must be in (0, 1), got {brief(p.quiet_margin)}")
     _check(p.quiet_settle > 0, "quiet_settle", f"must be > 0, got {brief(p.quiet_settle)}")
+    _check(
+        not p.neighbour_pull or p.damping_mode == "relative",
+        "neighbour_pull",
+        "applies to relative damping only (damping_mode = 'relative'), "
+        f"got damping_mode = {p.damping_mode!r}",
+    )
+    _check(
+        not (p.neighbour_pull and p.quiet_step > 1),
+        "neighbour_pull",
+        f"cannot be combined with quiet stepping (quiet_step = 1), got quiet_step = {p.quiet_step}",
+    )
     _check(
         p.sample_interval >= p.time_step,
         "sample_interval",

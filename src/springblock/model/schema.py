@@ -82,6 +82,12 @@ SPECS: dict[str, ParameterSpec] = {
     "damping_mode": ParameterSpec(
         "damping", "", "choice", "'absolute' (on v_i) or 'relative' (on v_i - v_j)"
     ),
+    "neighbour_pull": ParameterSpec(
+        "damping",
+        "",
+        "bool",
+        "relative damping: moving neighbours pull on stuck blocks (detachment and static friction)",
+    ),
     "time_step": ParameterSpec("run", "s", "quantity", "RK4 time step h"),
     "duration": ParameterSpec(
         "run",

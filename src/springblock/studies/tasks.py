@@ -78,7 +78,7 @@ class RunSpec:
 
 # Parameters added after the run cache's keys were first defined, with the default that does what
 # every run did before they existed: they enter a key only when set to something else.
-ADDED_PARAMETERS = {"quiet_step": 1, "quiet_margin": 1e-3, "quiet_settle": 1.0}
+ADDED_PARAMETERS = {"quiet_step": 1, "quiet_margin": 1e-3, "quiet_settle": 1.0, "neighbour_pull": False}
 
 
 def _jsonable(v):

@@ -204,6 +204,7 @@ def advance(c, contact, mat, st, rec, n0, n_stop):
                 ever,
                 t,
                 B,
+                D,
                 fel_x,
                 fel_y,
                 True,
@@ -222,6 +223,8 @@ def advance(c, contact, mat, st, rec, n0, n_stop):
             if not b_fresh:
                 bonds(ux, uy, l, kb, *B)
             b_fresh = False
+            if c.damping_pull:  # the damping bonds of the step start, for the stuck blocks' pull
+                damping_bonds(c.damping_law, vx, vy, c.gamma_m, *D)
             step_start(
                 ux,
                 uy,
@@ -231,6 +234,7 @@ def advance(c, contact, mat, st, rec, n0, n_stop):
                 ever,
                 t,
                 B,
+                D,
                 fel_x,
                 fel_y,
                 False,

@@ -54,6 +54,7 @@ class Constants(NamedTuple):
     damping_law: int  # code of the damping law (damping.DAMPING_LAWS)
     bond_damped: bool  # the damping law acts along the bonds
     gamma_m: float  # gamma m [kg/s], the coefficient of a damping law along the bonds
+    damping_pull: bool  # the bond damping of moving neighbours acts on stuck blocks (neighbour_pull)
     redraw: bool  # a block that sticks again draws new coefficients
     seed: int  # seed of the coefficient draws
     h: float  # time step [s]

@@ -15,6 +15,7 @@ import math
 
 import numba as nb
 
+from springblock.engine.kernels.damping import block_damping
 from springblock.engine.kernels.friction import acceleration, detaches, restick, reverses
 from springblock.engine.kernels.material import at
 from springblock.engine.kernels.options import INLINE
@@ -33,6 +34,7 @@ def step_start(
     ever,
     t,
     B,
+    D,
     fel_x,
     fel_y,
     sparse,
@@ -52,7 +54,10 @@ def step_start(
     forces (``row_f``) and the per-row counts of slipping and ever-slipped blocks (``row_i``).
 
     The elastic forces come from the bond arrays ``B``, or in sparse mode from ``fel_x, fel_y``
-    (kept up to date block by block, with the same bits). Array names are those of the
+    (kept up to date block by block, with the same bits). With ``c.damping_pull`` a stuck
+    block also feels the bond damping of its moving neighbours, gamma m sum_j v_j (its own v is
+    0), in its detachment test and in the static friction that holds it: from the damping bond
+    arrays ``D`` of the step-start velocities, or block by block in sparse mode. Array names are those of the
     :class:`~.records.BlockState` and :class:`~.records.Work` records, ``c`` is the
     :class:`~.records.Constants` and ``Ks`` the shear springs' stiffness (``Material.K_s``)."""
     Vx, Vy = c.Vx, c.Vy
@@ -77,6 +82,13 @@ def step_start(
         for j in range(ny):
             mx = fmx[i, j]
             my = fmy[i, j]
+            if c.damping_pull and mask[i, j] and slipping[i, j] == 0:
+                if sparse:
+                    px, py = block_damping(c.damping_law, vx, vy, i, j, nx, ny, c.gamma_m)
+                else:
+                    px, py = pair_sum(D, i, j, 0), pair_sum(D, i, j, 1)
+                mx += px
+                my += py
             ks = at(Ks, i, j)
             ssx += ks * (Vx * t - ux[i, j])
             ssy += ks * (Vy * t - uy[i, j])
@@ -132,11 +144,12 @@ def accelerations_from_motor(fmx, fmy, qx, qy, D, c, mat, fric, moving, ax, ay):
             if c.bond_damped:
                 fx += pair_sum(D, i, j, 0)
                 fy += pair_sum(D, i, j, 1)
+            # at rest, kinetic friction opposes the total force when the damping pull counts
             ax[i, j], ay[i, j] = acceleration(
                 fx,
                 fy,
-                mx,
-                my,
+                fx if c.damping_pull else mx,
+                fy if c.damping_pull else my,
                 qx[i, j],
                 qy[i, j],
                 qx[i, j],
@@ -166,11 +179,12 @@ def accelerations(px, py, qx, qy, vx, vy, t, B, D, c, mat, fric, moving, ax, ay)
             if c.bond_damped:
                 fx += pair_sum(D, i, j, 0)
                 fy += pair_sum(D, i, j, 1)
+            # at rest, kinetic friction opposes the total force when the damping pull counts
             ax[i, j], ay[i, j] = acceleration(
                 fx,
                 fy,
-                mx,
-                my,
+                fx if c.damping_pull else mx,
+                fy if c.damping_pull else my,
                 qx[i, j],
                 qy[i, j],
                 vx[i, j],

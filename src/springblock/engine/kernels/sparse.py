@@ -36,7 +36,8 @@ def sparse_force(px, py, qx, qy, i, j, t, nx, ny, c, kb, K_s):
         dx, dy = block_damping(c.damping_law, qx, qy, i, j, nx, ny, c.gamma_m)
         fx += dx
         fy += dy
-    return fx, fy, mx, my
+    # F_mot, or the total force when the damping pull counts (the direction of friction at rest)
+    return fx, fy, (fx if c.damping_pull else mx), (fy if c.damping_pull else my)
 
 
 def sparse_rk4(
@@ -93,8 +94,8 @@ def sparse_rk4(
         kx[i, j], ky[i, j] = acceleration(
             fx,
             fy,
-            mx,
-            my,
+            fx if c.damping_pull else mx,
+            fy if c.damping_pull else my,
             vx[i, j],
             vy[i, j],
             vx[i, j],
