@@ -39,7 +39,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "design",
         help="inverse design: search a declared space for the best surfaces (Optuna, resumable)",
         description="Search the space that SPEC.toml declares ([design.space]: pattern, sizes, "
-        "levels, parameters such as the sliding angle) for its objectives ([[design.objective]]: "
+        "levels, material maps (a list or a family of maps), parameters such as the sliding "
+        "angle) for its objectives ([[design.objective]]: "
         "minimise or maximise (mu_s)_M, (mu_d)_M, their ratio or an anisotropy between directions, "
         "or bring one to a target; several give a Pareto front) with Optuna (TPE, NSGA-II, random "
         "or every point). Each trial is an ensemble of R realisations (mean and standard error); "
@@ -164,7 +165,7 @@ def cmd_design(args: argparse.Namespace) -> int:
 
 def result_text(result) -> str:
     """The lines the command prints at the end: counts, why it stopped, the best design."""
-    from springblock import surface
+    from springblock.studies.design_io import describe_design
 
     evaluated = len(result.evaluated)
     lines = [
@@ -177,7 +178,7 @@ def result_text(result) -> str:
             f"{label} = {v:.4f} ± {s:.4f}" for label, (v, s) in best.measures.items() if not math.isnan(v)
         )
         lines.append(
-            f"best: trial {best.trial}, {surface.describe(best.spec.surface)}: {values} "
+            f"best: trial {best.trial}, {describe_design(best.spec)}: {values} "
             f"({best.realisations} realisations)"
         )
     return "\n".join(lines)

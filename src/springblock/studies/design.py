@@ -313,7 +313,7 @@ def _evaluate(
     tasks, owner = [], []
     for k, d in enumerate(designs):
         for a in spec.angles(d.params.sliding_angle):
-            tasks.append(RunSpec(d.params.replace(sliding_angle=a), d.surface))
+            tasks.append(RunSpec(d.params.replace(sliding_angle=a), d.surface, maps=d.maps))
             owner.append((k, a))
     got: dict[int, dict[float, EnsembleResult]] = {k: {} for k in range(len(designs))}
     need = {k: len(spec.angles(d.params.sliding_angle)) for k, d in enumerate(designs)}

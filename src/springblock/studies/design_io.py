@@ -6,6 +6,7 @@
                    failed)
 ``confirmed.csv``  the best designs run again with more realisations, the best marked
 ``best.toml``      the best design as a configuration that ``springblock run`` takes as it is
+                   (its ``[maps]`` table too)
 ``best/``          ``trial-NNNN.toml``, ``trial-NNNN.png`` and ``trial-NNNN.npy`` (its contact
                    mask) for every confirmed design
 ``history.png``    each objective against the trial, the best so far, the confirmed designs
@@ -32,8 +33,9 @@ from springblock.model.toml_writer import default_header, to_toml
 from springblock.provenance import source_commit, version
 from springblock.studies.design import Design, DesignResult, TrialRecord
 from springblock.studies.design_spec import DesignSpec
+from springblock.studies.tasks import RunSpec
 
-__all__ = ["confirmed_csv", "summary", "trial_columns", "trials_csv", "write_design"]
+__all__ = ["confirmed_csv", "describe_design", "summary", "trial_columns", "trials_csv", "write_design"]
 
 
 def _measure_columns(spec: DesignSpec) -> list[str]:
@@ -132,7 +134,7 @@ def _design_toml(spec: DesignSpec, d: Design, command: str, source: str) -> str:
             "This file is one realisation of it, at the design's own sliding angle.",
         ]
     )
-    return to_toml(d.spec.params, d.spec.surface, header)
+    return to_toml(d.spec.params, d.spec.surface, header, d.spec.maps)
 
 
 def summary(result: DesignResult, command: str = "") -> str:
@@ -164,11 +166,17 @@ def summary(result: DesignResult, command: str = "") -> str:
     for d in result.confirmed:
         mark = " (best)" if result.best is not None and d.trial == result.best.trial else ""
         on = " (front)" if len(spec.objectives) > 1 and d.trial in result.front else ""
-        lines.append(f"  trial {d.trial}{mark}{on}: {_surface.describe(d.spec.surface)}, {_point(d.point)}")
+        lines.append(f"  trial {d.trial}{mark}{on}: {describe_design(d.spec)}, {_point(d.point)}")
         lines.append(f"    {_format(d.measures, spec)}" + (f"; {d.reason}" if d.reason else ""))
     if result.best is None:
         lines.append("  no design defines every objective")
     return "\n".join(lines) + "\n"
+
+
+def describe_design(spec: RunSpec) -> str:
+    """A design in words: its surface, and its maps when it has some."""
+    maps = spec.maps.describe().replace("\n", "; ")
+    return _surface.describe(spec.surface) + (f" with maps {maps}" if maps else "")
 
 
 def _point(point: dict[str, Any]) -> str:

@@ -11,8 +11,8 @@ it may take::
 
 The kinds of value are the entries of
 :data:`~springblock.studies.design_kinds.PARAMETER_KINDS` (``choices``, ``int``, ``float``;
-:mod:`springblock.studies.design_kinds`); a new kind (a material map drawn from a family, say)
-is one more entry there.
+:mod:`springblock.studies.design_kinds`); a new kind is one more entry there. The ranges of a
+family of maps are these kinds too.
 
 The keys are
 
@@ -25,6 +25,11 @@ The keys are
     none);
 ``surface.level<k>.pattern``, ``surface.level<k>.origin``, ``surface.level<k>.<key>``
     the pattern (``"none"``: no level k nor below), origin and keys of level k >= 2;
+``maps.<name>``
+    the map of a parameter (``youngs_modulus``, ``mu_s_mean``, ...): a list of maps, or a family
+    of maps whose values are ranges, each range a dimension of its own
+    (``maps.youngs_modulus.regions.contact``; :mod:`springblock.studies.design_maps`), on top of
+    the base's ``[maps]``;
 any other ``section.key`` or parameter name
     a parameter, as ``springblock run --set`` names it (``load.sliding_angle``, ``pressure``).
 
@@ -32,23 +37,27 @@ A surface key is *conditional*: it is suggested only at points whose pattern (ch
 base's) takes that key, so ``surface.n_px`` is a dimension of rectangular pillars only; the
 patterns are suggested first, then their keys (:meth:`DesignSpace.suggest`). A point is resolved
 into a :class:`~springblock.studies.tasks.RunSpec` on top of the base configuration
-(:meth:`DesignSpace.resolve`); a point that cannot be run (a size that does not fit the mesh) is
-a ConfigError there, which a search records as a failed trial, not a crash.
+(:meth:`DesignSpace.resolve`); a point that cannot be run (a size that does not fit the mesh, a
+map out of its parameter's range) is a ConfigError there, which a search records as a failed
+trial, not a crash.
 """
 
 from __future__ import annotations
 
 import json
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from springblock import surface as _surface
 from springblock.errors import ConfigError
 from springblock.model import config as _cfg
+from springblock.model.map_values import check_maps
+from springblock.model.maps import Maps
 from springblock.model.params import SECTIONS, Parameters
 from springblock.studies.design_kinds import MAX_POINTS, PARAMETER_KINDS, Choices, Kind, read_kind
+from springblock.studies.design_maps import check_space_maps, fill, is_map_key, read_map_key, template_text
 from springblock.studies.sweep_spec import column_name
 from springblock.studies.tasks import RunSpec
 from springblock.surface.hierarchy import MAX_LEVELS, ORIGINS
@@ -70,9 +79,10 @@ _LEVEL_KEY = re.compile(r"^surface\.level(\d+)\.(\w+)$")
 @dataclass(frozen=True)
 class Dimension:
     """One key of the space: its name as written in canonical form (``surface.n``,
-    ``load.sliding_angle``, ``surface.level2.pattern``), its kind, its role (``surface``,
-    ``pattern``, ``key``, ``levels``, ``origin`` or ``param``), the surface level it belongs to
-    (0 for a parameter) and its key in that level's table or among the parameters."""
+    ``load.sliding_angle``, ``surface.level2.pattern``, ``maps.youngs_modulus.regions.contact``),
+    its kind, its role (``surface``, ``pattern``, ``key``, ``levels``, ``origin``, ``param`` or
+    ``map``), the surface level it belongs to (0 for a parameter or a map) and its key in that
+    level's table, among the parameters, or the name of its map (``youngs_modulus``)."""
 
     name: str
     kind: Kind
@@ -88,9 +98,9 @@ class Dimension:
 
 
 def _rank(d: Dimension) -> int:
-    """Patterns before their keys, coarse levels before fine ones, parameters last."""
+    """Patterns before their keys, coarse levels before fine ones, parameters and maps last."""
     role = {"surface": 0, "pattern": 1, "origin": 2, "key": 3, "levels": 4}
-    return 1000 if d.role == "param" else 10 * d.level + role[d.role]
+    return 1000 if d.role in ("param", "map") else 10 * d.level + role[d.role]
 
 
 def point_id(point: dict[str, Any]) -> str:
@@ -101,12 +111,16 @@ def point_id(point: dict[str, Any]) -> str:
 @dataclass(frozen=True)
 class DesignSpace:
     """The dimensions of a design space, in the order they are suggested, over a base configuration
-    (flat parameters and a ``[surface]`` table, relative files taken from ``base_dir``)."""
+    (flat parameters, a ``[surface]`` table and maps; relative files taken from ``base_dir``);
+    ``map_templates`` holds the map of each ``maps.<name>`` key, ``(name, family)``, whose leaves
+    the map dimensions fill in (:mod:`springblock.studies.design_maps`)."""
 
     dims: tuple[Dimension, ...]
     base_flat: dict[str, Any]
     base_surface: dict[str, Any]
     base_dir: Path
+    base_maps: Maps = field(default_factory=Maps)
+    map_templates: tuple[tuple[str, Any], ...] = ()
 
     # ----- which dimensions a point has -----
     def _pattern(self, level: int, point: dict[str, Any]) -> str | None:
@@ -130,7 +144,7 @@ class DesignSpace:
 
     def active(self, dim: Dimension, point: dict[str, Any]) -> bool:
         """Whether ``dim`` is a dimension of ``point`` (which holds the dimensions before it)."""
-        if dim.role in ("surface", "levels", "param") or (dim.role == "pattern" and dim.level <= 2):
+        if dim.role in ("surface", "levels", "param", "map") or (dim.role == "pattern" and dim.level <= 2):
             return True
         if dim.role == "pattern":
             return self._pattern(dim.level - 1, point) is not None
@@ -227,22 +241,38 @@ class DesignSpace:
                 table[dim.key] = dim.kind.value(point[dim.name])
         return table
 
+    def maps_of(self, point: dict[str, Any]) -> Maps:
+        """The maps of ``point``: the base's, with the map of each ``maps.<name>`` key (its family
+        with the point's values) instead; a ConfigError if one is not a map."""
+        values = {d.name: d.kind.value(point[d.name]) for d in self.dims if d.role == "map"}
+        given = self.base_maps.given()
+        for name, template in self.map_templates:
+            given[name] = fill(template, values)
+        return Maps(base_dir=self.base_dir, **given)
+
     def resolve(self, point: dict[str, Any], seed: int | None = None) -> RunSpec:
         """The run of ``point``: the base configuration with the point's values (and ``seed``);
-        a ConfigError if it cannot be made (a bad value, a size that does not fit the mesh)."""
+        a ConfigError if it cannot be made (a bad value, a size that does not fit the mesh, a map
+        of the wrong shape or out of its parameter's range on this mesh and surface)."""
         flat = dict(self.base_flat)
         for dim in self.dims:
             if dim.role == "param" and dim.name in point:
                 _cfg.set_key(flat, dim.key, dim.kind.value(point[dim.name]))
         if seed is not None:
             _cfg.set_key(flat, "seed", int(seed))
-        spec = RunSpec(Parameters.from_flat(flat), self.surface_of(point))
-        spec.contact()  # the sizes against the mesh
+        spec = RunSpec(Parameters.from_flat(flat), self.surface_of(point), maps=self.maps_of(point))
+        contact = spec.contact()  # the sizes against the mesh
+        if spec.maps:  # as a run checks them, before anything runs
+            check_maps(spec.params, spec.maps.resolve(spec.params.nx, spec.params.ny, contact))
         return spec
 
     def describe(self) -> list[str]:
-        """One line per dimension."""
-        return [f"{d.name}: {d.kind.describe()}" for d in self.dims]
+        """One line per dimension, then one per family of maps."""
+        lines = [f"{d.name}: {d.kind.describe()}" for d in self.dims]
+        for name, template in self.map_templates:
+            if isinstance(template, dict):
+                lines.append(f"maps.{name} = {template_text(template)}")
+        return lines
 
 
 # ----------------------------------------------------------------------------------------------
@@ -331,14 +361,32 @@ def _dimension(name: str, value: Any, where: str) -> Dimension:
 
 
 def parse_space(
-    table: Any, base_flat: dict[str, Any], base_surface: dict[str, Any], base_dir: Path, where: str
+    table: Any,
+    base_flat: dict[str, Any],
+    base_surface: dict[str, Any],
+    base_dir: Path,
+    where: str,
+    base_maps: Maps | None = None,
 ) -> DesignSpace:
-    """The space of ``table`` (a ``[design.space]`` mapping) over the base configuration, every
-    key, kind and range checked; every pattern it may choose must be buildable from the space's
-    first values and the base (a ConfigError names the key otherwise)."""
+    """The space of ``table`` (a ``[design.space]`` mapping) over the base configuration (and its
+    maps), every key, kind and range checked; every pattern it may choose must be buildable from
+    the space's first values and the base, and every map valid at some point tried (a
+    ConfigError names the key otherwise)."""
     if not isinstance(table, dict) or not table:
         raise ConfigError(where, 'expected a table of the keys to search, e.g. "surface.n" = {int = [1, 8]}')
-    dims = [_dimension(name, value, where) for name, value in _flatten(table)]
+    dims: list[Dimension] = []
+    templates = []
+    for name, value in _flatten(table):
+        if is_map_key(name):
+            map_name, template, leaves = read_map_key(name, value, where, base_dir)
+            templates.append((map_name, template))
+            dims += [Dimension(n, kind, "map", 0, map_name) for n, kind in leaves]
+        else:
+            dims.append(_dimension(name, value, where))
+    map_names = [m for m, _ in templates]
+    for m in map_names:
+        if map_names.count(m) > 1:
+            raise ConfigError(f"{where}.maps.{m}", "given twice; give each map once")
     names = [d.name for d in dims]
     if len(set(names)) != len(names):
         twice = next(n for n in names if names.count(n) > 1)
@@ -355,8 +403,11 @@ def parse_space(
         if a in names and b in names:
             raise ConfigError(f"{where}.{b}", f"conflicts with {a}: they set the same parameter; give one")
     dims.sort(key=_rank)  # stable: the order written within a rank
-    space = DesignSpace(tuple(dims), dict(base_flat), dict(base_surface), base_dir)
+    space = DesignSpace(
+        tuple(dims), dict(base_flat), dict(base_surface), base_dir, base_maps or Maps(), tuple(templates)
+    )
     _check(space, where)
+    check_space_maps(space, where)
     return space
 
 

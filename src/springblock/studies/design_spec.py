@@ -11,13 +11,14 @@ A design file holds one table::
     confirm_best = 3            # how many best designs (or designs of the Pareto front)
     sampler = "tpe"             # tpe (one objective), nsga2 (several), random, grid
     seed = 0                    # of the sampler; base_seed: of the realisations
-    [design.base]               # a configuration as `springblock run` takes it, or its path
+    [design.base]               # a configuration as `springblock run` takes it ([maps] too), or its path
     mesh.n = 20
     [[design.objective]]
     measure = "mu_s"            # mu_s, mu_d, mu_ratio (mu_s / mu_d), anisotropy
     direction = "maximize"      # or minimize; or target = 0.6 (minimise |value - 0.6|)
     [design.space]              # springblock.studies.design_space
     "surface.n" = {int = [1, 8]}
+    "maps.mu_s_mean" = {float = [0.5, 1.2]}     # springblock.studies.design_maps
 
 An ``anisotropy`` objective is the largest over the smallest mean (mu_s)_M (``of = "mu_d"``: of
 (mu_d)_M) over its ``angles`` (default ``[0, 90]``; :func:`springblock.studies.polar.anisotropy`);
@@ -39,6 +40,7 @@ from typing import Any
 
 from springblock.errors import ConfigError
 from springblock.model import config as _cfg
+from springblock.model.maps import Maps
 from springblock.model.params import Parameters, flatten_config, read_int
 from springblock.studies.design_space import DesignSpace, parse_space
 from springblock.studies.ensemble import EnsembleResult
@@ -219,6 +221,9 @@ class DesignSpec:
             "base_seed": self.base_seed,
             "sampler": [self.sampler, self.seed, self.population],
         }
+        space = self.space
+        if space.base_maps or space.map_templates:  # a search without maps keeps its identity
+            what["maps"] = {"base": space.base_maps.fingerprint(), "space": list(space.map_templates)}
         text = json.dumps(what, sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -294,8 +299,9 @@ def parse_design(mapping: Any, base_dir: str | Path | None = None, source: str =
     except ConfigError as exc:
         raise ConfigError(f"design.{exc.key}", exc.message) from None
     try:
-        base_flat = flatten_config({k: v for k, v in base.items() if k != "surface"})
+        base_flat = flatten_config({k: v for k, v in base.items() if k not in ("surface", "maps")})
         base_surface = _cfg.surface_table(base.get("surface"), base_dir_of_base)
+        base_maps = Maps.from_table(base.get("maps"), base_dir_of_base)
         base_surface.setdefault("pattern", "smooth")
         Parameters.from_flat(base_flat)
     except ConfigError as exc:
@@ -307,7 +313,7 @@ def parse_design(mapping: Any, base_dir: str | Path | None = None, source: str =
         raise ConfigError("design.base_seed", f"must be an integer in [0, 2^63), got {base_seed!r}")
 
     objectives = _read_objectives(d.get("objective"))
-    space = parse_space(d.get("space"), base_flat, base_surface, base_dir, "design.space")
+    space = parse_space(d.get("space"), base_flat, base_surface, base_dir, "design.space", base_maps)
     sampler = d.get("sampler", "tpe" if len(objectives) == 1 else "nsga2")
     if sampler not in SAMPLERS:
         raise ConfigError("design.sampler", f"must be one of {', '.join(SAMPLERS)}, got {sampler!r}")
