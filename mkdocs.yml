@@ -47,6 +47,7 @@ nav:
       - Reading a result file with xarray: tutorials/03_reading_results.py
       - A hierarchical surface in every direction: tutorials/04_every_direction.py
       - A composite surface in every direction: tutorials/05_composite_surface.py
+      - A design search: tutorials/06_design_search.py
   - Concepts: concepts.md
   - How-to guides:
       - howto/index.md

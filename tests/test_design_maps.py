@@ -84,6 +84,7 @@ def test_each_ranged_leaf_is_a_dimension_named_by_its_place():
             "maps.pressure": {"band": "y", "from": {"int": [0, 3]}, "to": 6, "value": 2.0, "else": 1.0},
             "maps.density": ["2000 kg/m^3", {"gradient": "x", "range": [1000, 3000]}],
             "maps.mu_d_mean": {"gradient": "y", "range": [0.3, 0.4]},  # no range: one map
+            "maps.mu_d_sd": {"gradient": "y", "range": [{"choices": [0.01, 0.02]}, 0.03]},
             "load.sliding_angle": [0, 90],
         }
     )
@@ -95,6 +96,7 @@ def test_each_ranged_leaf_is_a_dimension_named_by_its_place():
         "maps.pressure.from",
         "maps.density",
         "maps.mu_d_mean",
+        "maps.mu_d_sd.range.0",
         "load.sliding_angle",
     ]
     assert dims["maps.youngs_modulus.regions.contact"].column == "maps.youngs_modulus.regions.contact [MPa]"
@@ -104,10 +106,14 @@ def test_each_ranged_leaf_is_a_dimension_named_by_its_place():
         "pressure",
         "density",
         "mu_d_mean",
+        "mu_d_sd",
     }
     fixed = dims["maps.mu_d_mean"].kind
     assert isinstance(fixed, MapChoices) and len(fixed.values) == 1  # a family without ranges: one choice
     assert dims["maps.pressure.from"].kind.grid() == [0, 1, 2, 3]
+    assert dims["maps.mu_d_sd.range.0"].kind.grid() == [0.01, 0.02]
+    point = space.first_point(last=True)
+    assert space.maps_of(point).mu_d_sd == {"gradient": "y", "range": [0.02, 0.03]}
     described = "\n".join(space.describe())
     assert "maps.youngs_modulus = {regions = {contact = <maps.youngs_modulus.regions.contact>" in described
 

@@ -5,8 +5,9 @@ suggestion), ``grid()`` (every value of a discrete dimension, None for a continu
 ``first()``, ``last()``, ``normal(raw)`` (a value as Optuna stores it, as ``suggest`` gives
 it), ``value(raw)`` (as a run configuration takes it, with its unit) and ``describe()``.
 :data:`PARAMETER_KINDS` maps the key that introduces a kind in a ``[design.space]`` table
-(``{int = [1, 8]}``) to its reader; a new kind (a material map drawn from a family, say) is one
-more reader and one more entry. :func:`read_kind` reads one entry.
+(``{int = [1, 8]}``) to its reader; a new kind is one more reader and one more entry (the ranges
+of a family of material maps are these kinds too: :mod:`springblock.studies.design_maps`).
+:func:`read_kind` reads one entry.
 """
 
 from __future__ import annotations
