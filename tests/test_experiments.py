@@ -18,6 +18,9 @@ from springblock.paper.verdicts import OUTCOMES, Check
 
 PNG = b"\x89PNG\r\n\x1a\n"
 FIGURES = ["fig1a", "fig1aa", "fig1b", "fig2", "fig4", "fig5a", "fig5b", "fig7a", "fig7b", "fig9"]
+# Studies that decide the text's claims beside the figures (docs/reproduction.md): a summary and a
+# CSV each, no figure of the paper's.
+STUDIES = ["fig1b-scan", "fig2-relax", "fig4-shapes"]
 # Variables every figure's data file must hold.
 ENSEMBLE_DATA = {"seed", "mu_s", "mu_d", "mu_s_mean", "mu_s_sem", "mu_d_mean", "mu_d_sem", "kinetic_sd_mean"}
 DATA = dict.fromkeys(FIGURES, ENSEMBLE_DATA) | {
@@ -28,9 +31,12 @@ DATA = dict.fromkeys(FIGURES, ENSEMBLE_DATA) | {
 
 def test_registry_has_every_target():
     reg = load_all()
-    assert figure_targets() == FIGURES
+    assert figure_targets() == [  # the paper's order, each study after its figure
+        *["fig1a", "fig1aa", "fig1b", "fig1b-scan", "fig2", "fig2-relax", "fig4", "fig4-shapes"],
+        *["fig5a", "fig5b", "fig7a", "fig7b", "fig9"],
+    ]
     assert video_targets() == ["video1", "video2", "video3", "video4"]
-    assert set(reg) == set(FIGURES) | {"video1", "video2", "video3", "video4"}
+    assert set(reg) == set(FIGURES) | set(STUDIES) | {"video1", "video2", "video3", "video4"}
     assert reg["fig5b"].name == "fig5b" and reg["fig5b"].kind == "figure" and "dynamic" in reg["fig5b"].title
     assert reg["video2"].kind == "video" and reg["video2"].run.__name__ == "video2"
 
@@ -53,7 +59,7 @@ def made(tmp_path_factory):
     results = {}
     runs = {}
     try:
-        for name in FIGURES:
+        for name in FIGURES + STUDIES:
             before = ctx.runs_done
             results[name] = reg[name].run(ctx)
             runs[name] = ctx.runs_done - before
@@ -83,6 +89,19 @@ def test_recipe_files_open(made, name):
     assert res.checks and all(c.outcome in OUTCOMES for c in res.checks)
     assert all(c.format() in summary for c in res.checks)  # every claim, its numbers and verdict
     assert d / "summary.txt" in res.files and all(p.exists() for p in res.files)
+
+
+@pytest.mark.slow  # uses made: every recipe run at size 'tiny' (20-50 s)
+@pytest.mark.parametrize("name", STUDIES)
+def test_study_files_hold_their_verdicts(made, name):
+    out, results, _ = made
+    res = results[name]
+    d = out / name
+    assert (d / f"{name}.csv").read_text().count("\n") >= 2
+    summary = (d / "summary.txt").read_text()
+    assert summary.startswith(f"{name}:") and "size 'tiny'" in summary
+    assert res.checks and all(c.format() in summary for c in res.checks)
+    assert all(p.exists() for p in res.files)
 
 
 @pytest.mark.slow  # uses made: every recipe run at size 'tiny' (20-50 s)

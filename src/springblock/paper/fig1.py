@@ -29,7 +29,8 @@ P_FIG1 = 0.1e6  # Pa
 V_FIG1 = 1e-3  # m/s (0.1 cm/s)
 
 
-def _fig1_params(n: int, kinetic: float, **kw) -> Parameters:
+def fig1_params(n: int, kinetic: float, **kw) -> Parameters:
+    """The parameters of figures 1a and 1b: an n x n smooth mesh, P = 0.1 MPa, v = 0.1 cm/s."""
     return Parameters(nx=n, ny=n, pressure=P_FIG1, slider_velocity=V_FIG1, kinetic_duration=kinetic, **kw)
 
 
@@ -77,7 +78,7 @@ def fig1a(ctx):
     kin = ctx.pick(tiny=2e-5, quick=4e-4, report=4e-4, full=4e-4)
     ratios = (0.1, 0.5)
     cases = [
-        (f"gamma/omega={r:g}", RunSpec(_fig1_params(n, kin).with_damping_ratio(r), "smooth")) for r in ratios
+        (f"gamma/omega={r:g}", RunSpec(fig1_params(n, kin).with_damping_ratio(r), "smooth")) for r in ratios
     ]
     ens = ctx.ensembles(cases, R, name)
     d = ctx.fig_dir(name)
@@ -293,7 +294,7 @@ def fig1b(ctx):
     kin = ctx.pick(tiny=2e-5, quick=4e-4, report=4e-4, full=4e-4)
 
     def spec(N, r):
-        return RunSpec(_fig1_params(N, kin, damping_mode="relative").with_damping_ratio(r), "smooth")
+        return RunSpec(fig1_params(N, kin, damping_mode="relative").with_damping_ratio(r), "smooth")
 
     cases = [
         (_case(1e-3, n), spec(n, 1e-3)),

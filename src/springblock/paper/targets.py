@@ -20,7 +20,18 @@ def _natural(name: str):
 def load_all() -> dict[str, Experiment]:
     """Import every recipe module and return the registry, figures first in the paper's order."""
     # imported for their registrations, in the paper's order
-    from springblock.paper import fig1, fig2, fig4, fig5, fig7, fig9, videos  # noqa: F401
+    from springblock.paper import (  # noqa: F401
+        fig1,
+        fig1b_scan,
+        fig2,
+        fig2_relax,
+        fig4,
+        fig4_shapes,
+        fig5,
+        fig7,
+        fig9,
+        videos,
+    )
 
     order = sorted(REGISTRY.values(), key=lambda e: (e.kind != "figure", _natural(e.name)))
     return {e.name: e for e in order}
