@@ -1,4 +1,5 @@
-"""Write the frozen regression data: ``python -m tests.regression.freeze [CASE ...]``.
+"""Write the frozen regression data: ``python -m tests.regression.freeze [CASE ...]``, or
+``... freeze paper`` for the reduced-size figures of ``paper.py``.
 
 Run it only for a deliberate change of results, and say so (with the size of the change) in the
 commit that carries the new files. The platform is recorded beside the data.
@@ -24,6 +25,15 @@ def platform_tag() -> str:
 
 def main(argv: list[str]) -> None:
     DATA.mkdir(exist_ok=True)
+    if argv == ["paper"]:  # the reduced-size figures (paper.py)
+        import tempfile
+
+        from .paper import freeze
+
+        with tempfile.TemporaryDirectory() as tmp:
+            freeze(Path(tmp))
+        print("paper: figures 5a and 9 at size 'quick' frozen")
+        return
     names = argv or list(CASES)
     for name in names:
         out = run_case(name)
