@@ -30,7 +30,8 @@ def test_registry_has_every_target():
     reg = load_all()
     assert figure_targets() == FIGURES
     assert video_targets() == ["video1", "video2", "video3", "video4"]
-    assert set(reg) == set(FIGURES) | {"video1", "video2", "video3", "video4"}
+    assert list(reg) == FIGURES + ["video1", "video2", "video3", "video4", "reanalysis"]
+    assert reg["reanalysis"].kind == "analysis"  # of committed data: not among 'all' or 'videos'
     assert reg["fig5b"].name == "fig5b" and reg["fig5b"].kind == "figure" and "dynamic" in reg["fig5b"].title
     assert reg["video2"].kind == "video" and reg["video2"].run.__name__ == "video2"
 

@@ -4,6 +4,8 @@
                      [--seed N] [--size {tiny,quick,report,full}]
     springblock paper all [...]        every figure, in the paper's order
     springblock paper videos [...]     video1 .. video4
+    springblock paper reanalysis [--data DIR] [--out DIR]   the verdicts re-decided from the
+                                       committed per-realisation data (runs nothing)
     springblock paper --list
 
 Each figure writes into ``DIR/<figure>/``: ``<figure>.png`` (laid out like the paper's figure),
@@ -80,6 +82,15 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "OUT/ensembles (while a long run is going on, or after one was stopped); fig5a/5b "
         "show the n_g finished for every structure, other figures need all their ensembles",
     )
+    p.add_argument(
+        "--data",
+        metavar="DIR",
+        type=Path,
+        default=Path("docs/data"),
+        help="folder of the figures' per-realisation CSVs that the 'reanalysis' target reads "
+        "(default docs/data: the committed data of docs/reproduction.md; the OUT of a "
+        "'paper' run at size full works too)",
+    )
     p.add_argument("--list", action="store_true", help="list the targets and exit")
     p.add_argument("--quiet", action="store_true", help="no progress messages (summaries are still printed)")
     p.set_defaults(func=run)
@@ -139,6 +150,7 @@ def run(args: argparse.Namespace) -> int:
         quiet=args.quiet,
         command=command,
         available_only=args.available,
+        data_dir=args.data,
     )
     failures: list[str] = []
     done = []
@@ -146,7 +158,8 @@ def run(args: argparse.Namespace) -> int:
     try:
         for name in targets:
             t0 = time.perf_counter()
-            ctx.log(f"== {name}: {reg[name].title} (size '{size}')")
+            sized = f" (size '{size}')" if reg[name].kind != "analysis" else ""
+            ctx.log(f"== {name}: {reg[name].title}{sized}")
             try:
                 out = reg[name].run(ctx)
             except SpringblockError:

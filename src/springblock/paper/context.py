@@ -35,7 +35,8 @@ class Context:
 
     ``realisations`` overrides every recipe's default number; ``workers`` sizes the local
     process pool (default: all cores; 1 runs in this process). The executor is created on first
-    use and shared by every recipe run with this context; :meth:`close` ends it.
+    use and shared by every recipe run with this context; :meth:`close` ends it. ``data_dir`` is
+    the folder of per-realisation CSVs that the ``reanalysis`` target reads (it runs nothing).
     """
 
     def __init__(
@@ -49,6 +50,7 @@ class Context:
         quiet: bool = False,
         command: str = "",
         available_only: bool = False,
+        data_dir: str | os.PathLike = "docs/data",
     ):
         if size not in SIZES:
             raise ConfigError("size", f"must be one of {', '.join(SIZES)}, got {size!r}")
@@ -70,6 +72,7 @@ class Context:
         # available_only: build figures from the ensembles already in the cache, run nothing
         self.available_only = bool(available_only)
         self.missing: dict[str, list[str]] = {}  # what -> cases not finished (available_only)
+        self.data_dir = Path(data_dir)
 
     # ----- sizes -----
     @property

@@ -1,9 +1,9 @@
 """The registry of ``springblock paper`` targets: what a recipe is, what it returns, how it registers.
 
 A recipe is a function ``run(ctx) -> FigureOutput`` registered under a target name (``fig1a``,
-..., ``fig9``, ``video1``..``video4``) with :func:`register`; :data:`REGISTRY` maps each name to
-its :class:`Experiment`. :mod:`springblock.paper.targets` imports every recipe module and lists
-the targets in the paper's order.
+..., ``fig9``, ``video1``..``video4``, ``reanalysis``) with :func:`register`; :data:`REGISTRY`
+maps each name to its :class:`Experiment`. :mod:`springblock.paper.targets` imports every recipe
+module and lists the targets in the paper's order.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ class Experiment:
     name: str
     title: str
     run: Callable[[Context], FigureOutput]
-    kind: str = "figure"  # "figure" or "video"
+    kind: str = "figure"  # "figure", "video" or "analysis" (of data already made: runs nothing)
 
 
 REGISTRY: dict[str, Experiment] = {}

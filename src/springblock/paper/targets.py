@@ -18,11 +18,13 @@ def _natural(name: str):
 
 
 def load_all() -> dict[str, Experiment]:
-    """Import every recipe module and return the registry, figures first in the paper's order."""
+    """Import every recipe module and return the registry: the figures in the paper's order, the
+    videos, then the analyses of committed data (``reanalysis``)."""
     # imported for their registrations, in the paper's order
-    from springblock.paper import fig1, fig2, fig4, fig5, fig7, fig9, videos  # noqa: F401
+    from springblock.paper import fig1, fig2, fig4, fig5, fig7, fig9, reanalysis, videos  # noqa: F401
 
-    order = sorted(REGISTRY.values(), key=lambda e: (e.kind != "figure", _natural(e.name)))
+    kinds = ("figure", "video", "analysis")
+    order = sorted(REGISTRY.values(), key=lambda e: (kinds.index(e.kind), _natural(e.name)))
     return {e.name: e for e in order}
 
 

@@ -12,6 +12,13 @@ Normalisation
 Differences
     ``a - b`` with independent errors, except between two ratios over the same reference, whose
     error is counted once (:func:`difference`).
+Student-t tests (the re-analysis, :mod:`springblock.paper.reanalysis`)
+    with R realisations a standard error is itself uncertain (by about 1 / sqrt(2 (R - 1)), 35 %
+    for R = 5), so a mean is given with its Student-t interval on R - 1 degrees of freedom and a
+    two-sided p-value (:func:`t_interval`); two cases that share their seeds are compared seed by
+    seed (the mean of the per-seed differences, :func:`t_interval` of ``a - b``), and a ratio of
+    means of paired samples gets Fieller's interval (:func:`paired_ratio`). :func:`holm` and
+    :func:`bonferroni` correct a family of p-values for multiplicity.
 """
 
 from __future__ import annotations
@@ -170,3 +177,190 @@ def log_slope(points: Iterable[tuple[float, Stat]]) -> tuple[float, float]:
     sxx = np.sum(w * (x - xm) ** 2)
     b = float(np.sum(w * (x - xm) * y) / sxx)
     return b, float(1 / math.sqrt(sxx))
+
+
+# ----------------------------------------------------------------------------------------------
+# Student-t intervals, paired samples, multiplicity
+# ----------------------------------------------------------------------------------------------
+
+# The confidence level of the intervals and the significance level of the tests.
+LEVEL = 0.95
+ALPHA = 0.05
+
+
+def t_quantile(dof: float, level: float = LEVEL) -> float:
+    """The two-sided Student-t quantile: ``t`` with P(|T| <= t) = level for ``dof`` degrees of
+    freedom (4.303 for 2, 2.776 for 4 at 95 %)."""
+    from scipy.stats import t as student_t  # scipy is imported on first use, not with the package
+
+    return float(student_t.ppf(0.5 + level / 2, dof))
+
+
+def t_p_value(t: float, dof: float) -> float:
+    """Two-sided p-value of a Student-t statistic ``t`` on ``dof`` degrees of freedom."""
+    from scipy.stats import t as student_t
+
+    return float(2 * student_t.sf(abs(t), dof))
+
+
+@dataclass(frozen=True)
+class TTest:
+    """An estimate with its Student-t interval and a two-sided test against ``null``.
+
+    ``value`` is the estimate (a mean, a mean of paired differences or a ratio of means),
+    ``sem`` its standard error, ``[low, high]`` the interval at :data:`LEVEL` on ``dof`` degrees of
+    freedom, ``p`` the two-sided p-value of the hypothesis ``value == null``. The interval
+    excludes ``null`` exactly when ``p < 1 - LEVEL`` (both come from the same t statistic).
+    """
+
+    value: float
+    sem: float
+    low: float
+    high: float
+    p: float
+    dof: float
+    null: float = 0.0
+
+    def sign(self, alpha: float = ALPHA) -> int:
+        """+1 if the estimate is above ``null`` with ``p < alpha``, -1 if below, 0 otherwise."""
+        if not (math.isfinite(self.p) and self.p < alpha) or self.value == self.null:
+            return 0
+        return 1 if self.value > self.null else -1
+
+    def format(self, digits: int = 3) -> str:
+        """``+0.012 [+0.007, +0.017]``: the estimate and its interval."""
+        f = f"{{:+.{digits}f}}"
+        return f"{f.format(self.value)} [{f.format(self.low)}, {f.format(self.high)}]"
+
+
+def _nan_test(null: float) -> TTest:
+    return TTest(math.nan, math.nan, math.nan, math.nan, math.nan, 0, null)
+
+
+def t_interval(values: Sequence[float] | np.ndarray, null: float = 0.0, level: float = LEVEL) -> TTest:
+    """The mean of ``values`` with its Student-t interval on ``n - 1`` degrees of freedom and the
+    two-sided p-value of ``mean == null``; NaN with fewer than two values.
+
+    Applied to the per-seed differences ``a_k - b_k`` of two cases that share their seeds, it is
+    the paired t-test of ``mean(a) == mean(b)``.
+    """
+    x = np.asarray(values, dtype=float)
+    n = x.size
+    if n < 2 or not np.all(np.isfinite(x)):
+        return _nan_test(null)
+    mean = float(np.mean(x))
+    sem = float(np.std(x, ddof=1) / math.sqrt(n))
+    q = t_quantile(n - 1, level)
+    if sem == 0:
+        p = 1.0 if mean == null else 0.0
+    else:
+        p = t_p_value((mean - null) / sem, n - 1)
+    return TTest(mean, sem, mean - q * sem, mean + q * sem, p, n - 1, null)
+
+
+def paired_ratio(
+    u: Sequence[float] | np.ndarray, v: Sequence[float] | np.ndarray, null: float = 1.0, level: float = LEVEL
+) -> TTest:
+    """The ratio of means ``mean(u) / mean(v)`` of paired samples (``u_k``, ``v_k`` from seed k)
+    with Fieller's interval and the test of ``ratio == null``.
+
+    The test is the paired t-test of ``mean(u - null v) == 0`` (for a patterned surface ``u``
+    against its smooth reference ``v`` and ``null = 1``: the patterned mean equals the smooth
+    one), exact for normal pairs whatever their correlation; the interval is every ``r`` that
+    this test, with ``r`` in place of ``null``, does not reject at ``level``: the roots of
+    ``(mean(u) - r mean(v))^2 = t^2 var(u - r v) / n``. ``sem`` is the first-order error
+    ``sd(u - ratio v) / (sqrt(n) |mean(v)|)``. The interval is unbounded (``±inf``) when
+    ``mean(v)`` itself is not significantly different from 0.
+    """
+    a = np.asarray(u, dtype=float)
+    b = np.asarray(v, dtype=float)
+    n = a.size
+    if n < 2 or b.size != n or not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))) or np.mean(b) == 0:
+        return _nan_test(null)
+    ua, vb = float(np.mean(a)), float(np.mean(b))
+    cov = np.cov(a, b, ddof=1)
+    suu, svv, suv = float(cov[0, 0]), float(cov[1, 1]), float(cov[0, 1])
+    r = ua / vb
+    sem = math.sqrt(max(suu - 2 * r * suv + r * r * svv, 0.0) / n) / abs(vb)
+    q = t_quantile(n - 1, level) ** 2 / n
+    qa = vb * vb - q * svv
+    qb = -2 * (ua * vb - q * suv)
+    qc = ua * ua - q * suu
+    if qa <= 0:
+        low, high = -math.inf, math.inf
+    else:
+        root = math.sqrt(max(qb * qb - 4 * qa * qc, 0.0))
+        low, high = (-qb - root) / (2 * qa), (-qb + root) / (2 * qa)
+    p = t_interval(a - null * b).p
+    return TTest(r, sem, low, high, p, n - 1, null)
+
+
+def welch(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray, level: float = LEVEL) -> TTest:
+    """``mean(a) - mean(b)`` of two independent samples with Welch's interval and test (the
+    Welch-Satterthwaite degrees of freedom, not an integer); NaN with fewer than two values in
+    either sample."""
+    x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if x.size < 2 or y.size < 2:
+        return _nan_test(0.0)
+    vx, vy = np.var(x, ddof=1) / x.size, np.var(y, ddof=1) / y.size
+    d = float(np.mean(x) - np.mean(y))
+    sem = float(math.sqrt(vx + vy))
+    if sem == 0:
+        return TTest(d, 0.0, d, d, 1.0 if d == 0 else 0.0, math.inf)
+    dof = float((vx + vy) ** 2 / (vx**2 / (x.size - 1) + vy**2 / (y.size - 1)))
+    q = t_quantile(dof, level)
+    return TTest(d, sem, d - q * sem, d + q * sem, t_p_value(d / sem, dof), dof)
+
+
+def holm(p_values: Sequence[float], alpha: float = ALPHA) -> list[bool]:
+    """Which hypotheses of a family Holm's step-down procedure rejects at family-wise level
+    ``alpha``: the k-th smallest p-value (k = 0, 1, ...) is compared with ``alpha / (m - k)``,
+    stopping at the first that fails. NaN p-values are never rejected (and count in m)."""
+    m = len(p_values)
+    order = sorted(range(m), key=lambda i: p_values[i] if math.isfinite(p_values[i]) else math.inf)
+    rejected = [False] * m
+    for k, i in enumerate(order):
+        if not (math.isfinite(p_values[i]) and p_values[i] <= alpha / (m - k)):
+            break
+        rejected[i] = True
+    return rejected
+
+
+def bonferroni(p_values: Sequence[float], alpha: float = ALPHA) -> list[bool]:
+    """Which hypotheses of a family of m the Bonferroni correction rejects: ``p <= alpha / m``."""
+    m = len(p_values)
+    return [math.isfinite(p) and p <= alpha / m for p in p_values]
+
+
+@dataclass(frozen=True)
+class LineFit:
+    """A weighted least-squares line ``y = intercept + slope x``: the slope's error from the
+    weights (``slope_sem``) and the fit's ``chi2`` on ``dof`` = points - 2 degrees of freedom."""
+
+    intercept: float
+    slope: float
+    slope_sem: float
+    chi2: float
+    dof: int
+
+    @property
+    def birge(self) -> float:
+        """``sqrt(chi2 / dof)``: how much larger the scatter is than the errors say (1: as said)."""
+        return math.sqrt(self.chi2 / self.dof) if self.dof > 0 else math.nan
+
+
+def log_fit(points: Iterable[tuple[float, Stat]]) -> LineFit:
+    """The weighted line ``y = a + b ln N`` through ``[(N, Stat), ...]`` (weights 1 / sem^2, as
+    :func:`log_slope`, whose slope and error it shares) with its chi^2."""
+    pts = [(math.log(N), s.mean, s.sem) for N, s in points if s.n and math.isfinite(s.sem) and s.sem > 0]
+    if len(pts) < 2:
+        return LineFit(math.nan, math.nan, math.nan, math.nan, 0)
+    x, y, e = (np.array(v) for v in zip(*pts))
+    w = 1 / e**2
+    xm = np.sum(w * x) / np.sum(w)
+    ym = np.sum(w * y) / np.sum(w)
+    sxx = np.sum(w * (x - xm) ** 2)
+    b = float(np.sum(w * (x - xm) * (y - ym)) / sxx)
+    a = float(ym - b * xm)
+    chi2 = float(np.sum(w * (y - a - b * x) ** 2))
+    return LineFit(a, b, float(1 / math.sqrt(sxx)), chi2, len(pts) - 2)
