@@ -293,3 +293,12 @@ def test_files_and_command(committed, tmp_path, capsys):
     none = ["--data", str(tmp_path / "none"), "--out", str(tmp_path), "--quiet"]
     assert cli.main(["paper", "reanalysis", *none]) == 2
     assert "is not a folder" in capsys.readouterr().err
+
+
+def test_the_reproduction_page_shows_the_table_as_generated(committed):
+    from springblock.paper.reanalysis import markdown
+
+    page = (DATA.parent / "reproduction.md").read_text(encoding="utf-8")
+    assert markdown(committed) in page, (
+        "regenerate the table of 'Statistics' with springblock paper reanalysis"
+    )

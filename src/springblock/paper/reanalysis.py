@@ -146,7 +146,7 @@ def _new_verdict(row: Row) -> str:
 def markdown(re: Reanalysis) -> str:
     """The table of every verdict (one row each) as Markdown."""
     head = (
-        "| claim | m | quoted comparison | old: difference ± SE (σ) | new: 95 % t-interval | p "
+        "| claim | m | quoted comparison | old: difference ± SE (σ) | new: estimate [95 % t-interval] | p "
         "| significant: 2 SE / t / Holm / Bonf. | verdict, old rule | verdict, new rule |"
     )
     lines = [head, "|" + "---|" * 9]
@@ -155,7 +155,7 @@ def markdown(re: Reanalysis) -> str:
         sig = f" ({d / s:+.1f} σ)" if s > 0 and math.isfinite(s) else ""
         t = r.new
         shift = t.null
-        interval = f"[{t.low - shift:+.4f}, {t.high - shift:+.4f}]"
+        interval = f"{t.value - shift:+.4f} [{t.low - shift:+.4f}, {t.high - shift:+.4f}]"
         counts = " / ".join(str(int(r.counts[k])) for k in RULES) + f" of {r.m}"
         mark = "**" if r.changed("new") or r.changed("holm") else ""
         lines.append(
