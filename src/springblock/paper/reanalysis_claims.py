@@ -88,8 +88,8 @@ def grouped(sizes: Sequence[int], within: str, none: str = "") -> Decide:
 
 
 def lowest(others: Sequence[str]) -> Decide:
-    """ "``best`` is the lowest": the comparisons are best - other (want -1) for ``others``.
-    No if some other is significantly lower; yes if best is significantly below every other;
+    """The rule of "``best`` is the lowest", whose comparisons are best - other (want -1) for
+    ``others``: no if some other is significantly lower; yes if best is significantly below every other;
     yes, tied, if it is the lowest in the mean and significantly below all but the tied ones."""
 
     def decide(agree: Sequence[int], effect: Sequence[float]) -> str:
@@ -110,7 +110,8 @@ def lowest(others: Sequence[str]) -> Decide:
 
 
 def not_lowest(agree: Sequence[int], effect: Sequence[float]) -> str:
-    """ "``best`` is no longer the lowest": the comparisons are best - other (want +1)."""
+    """The rule of "``best`` is no longer the lowest", whose comparisons are best - other (want
+    +1): yes if some other is significantly lower, no if best is significantly below all."""
     if any(a == 1 for a in agree):
         return "yes"
     if agree and all(a == -1 for a in agree):
