@@ -36,7 +36,8 @@ def test_registry_has_every_target():
         *["fig5a", "fig5b", "fig7a", "fig7b", "fig9"],
     ]
     assert video_targets() == ["video1", "video2", "video3", "video4"]
-    assert set(reg) == set(FIGURES) | set(STUDIES) | {"video1", "video2", "video3", "video4"}
+    assert list(reg) == figure_targets() + ["video1", "video2", "video3", "video4", "reanalysis"]
+    assert reg["reanalysis"].kind == "analysis"  # of committed data: not among 'all' or 'videos'
     assert reg["fig5b"].name == "fig5b" and reg["fig5b"].kind == "figure" and "dynamic" in reg["fig5b"].title
     assert reg["video2"].kind == "video" and reg["video2"].run.__name__ == "video2"
 

@@ -18,6 +18,7 @@ from typing import Any
 from springblock.errors import ConfigError
 from springblock.model.extremes import check_derived
 from springblock.model.lattice import stability_limit
+from springblock.model.run_length import check_run_length
 from springblock.model.schema import (
     ALIASES,
     CHOICES,
@@ -479,7 +480,7 @@ def _validate(p: Parameters) -> None:
         "sample_interval",
         f"must be >= time_step ({p.time_step:g} s), got {p.sample_interval:g} s",
     )
-    _validate_length(p)
+    check_run_length(p)
 
 
 def _finite(v: float) -> bool:
@@ -487,30 +488,3 @@ def _finite(v: float) -> bool:
         return math.isfinite(v)
     except OverflowError:  # an integer beyond the largest float
         return False
-
-
-def _validate_length(p: Parameters) -> None:
-    """What the length of the run decides: a duration of at least one step, and every snapshot
-    time within the run, so that nothing asked for is dropped or stretched without a word. A run
-    of fixed ``duration`` ends there; otherwise ``max_duration``, when given, is the latest end."""
-    h = p.time_step
-    fixed = p.duration is not None
-    for key in ("duration",) if fixed else ("kinetic_duration", "max_duration"):
-        t = getattr(p, key)
-        if t is not None:
-            _check(
-                t >= h * (1.0 - 1e-12),  # a duration written as the step itself may differ in its last bit
-                key,
-                f"{t:g} s is shorter than one time step ({h:g} s); allowed range >= time_step",
-            )
-    end_key = "duration" if fixed else "max_duration"
-    end = getattr(p, end_key)
-    if end is None:  # the end comes with full detachment, after the run (see springblock.rundir)
-        return
-    n_end = round(end / h)
-    for t in p.snapshot_times:
-        _check(
-            round(t / h) <= n_end,
-            "snapshot_times",
-            f"{t:g} s is after the end of the run ({end_key} {end:g} s); allowed range 0 <= t <= {end_key}",
-        )
