@@ -20,7 +20,9 @@ def check_run_length(p: Any) -> None:
         t = getattr(p, key)
         # a duration written as the step itself may differ in its last bit
         if t is not None and not t >= h * (1.0 - 1e-12):
-            raise ConfigError(key, f"{t:g} s is shorter than one time step ({h:g} s); allowed range >= time_step")
+            raise ConfigError(
+                key, f"{t:g} s is shorter than one time step ({h:g} s); allowed range >= time_step"
+            )
     end_key = "duration" if fixed else "max_duration"
     end = getattr(p, end_key)
     if end is None:  # the end comes with full detachment, after the run (see springblock.rundir)
