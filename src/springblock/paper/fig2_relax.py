@@ -66,19 +66,32 @@ def fig2_relax(ctx):
         f"correlation with t_full {fmt(Stat.of(list(corr[:, m])), 3)}"
         for m, f in enumerate(FRACTIONS)
     ]
-    relaxed = ratio.mean < 1 and ratio.mean + 2 * ratio.sem < 1 if ratio.n > 1 else ratio.mean < 1
+    # the frozen-in pattern fades when it keeps less than half its correlation; the amplitude
+    # relaxes when the rms falls significantly
+    fades = mem.n > 0 and mem.mean < 0.5
+    shrinks = ratio.n > 1 and ratio.mean + 2 * ratio.sem < 1
+    if fades and shrinks:
+        relax = "yes"
+    elif fades:
+        relax = (
+            "partly: the regions frozen in at full detachment fade (their pattern is gone), but the "
+            "rms does not fall: new regions of compression and tension take their place"
+        )
+    else:
+        relax = "no"
     checks = [
         Check(
             "Fig 2 (text): the regions of compression and tension frozen in at full detachment tend to "
             "relax in the kinetic phase",
-            f"rms of Delta/l_x about its mean, {kin * 1e3:g} ms after full detachment over at full "
-            f"detachment: {fmt(ratio, 3)} ({R} realisations)",
-            "yes" if relaxed else "no",
+            f"{kin * 1e3:g} ms after full detachment: correlation of Delta/l_x with the field at full "
+            f"detachment {fmt(mem, 3)}; its rms about the mean over that at full detachment "
+            f"{fmt(ratio, 3)} ({R} realisations)",
+            relax,
         ),
         Check(
             "Fig 2 (text): regions of residual stress remain",
-            f"the rms at the end is {fmt(ratio, 3)} of that at full detachment; the field keeps a "
-            f"correlation of {fmt(mem, 3)} with the one at full detachment",
+            f"the rms at the end is {fmt(ratio, 3)} of that at full detachment (correlation with the "
+            f"field at full detachment {fmt(mem, 3)}: the regions that remain are new ones)",
             "yes" if ratio.mean > 0.1 else "no",
         ),
     ]
