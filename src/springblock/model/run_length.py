@@ -5,6 +5,7 @@ time within the run.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from springblock.errors import ConfigError
@@ -27,7 +28,12 @@ def check_run_length(p: Any) -> None:
     end = getattr(p, end_key)
     if end is None:  # the end comes with full detachment, after the run (see springblock.rundir)
         return
-    n_end = round(end / h)
+    steps = end / h
+    if not math.isfinite(steps):  # too many to count; the budget (engine/budget.py) allows 1e10
+        raise ConfigError(
+            end_key, f"{end:g} s is more steps of {h:g} s than can be counted; allowed range <= 1e10 steps"
+        )
+    n_end = round(steps)
     for t in p.snapshot_times:
         if not round(t / h) <= n_end:
             raise ConfigError(
