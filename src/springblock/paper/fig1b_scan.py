@@ -19,7 +19,7 @@ import io
 from springblock.io import write_text_atomic
 from springblock.observe.friction_curve import late_kinetic
 from springblock.paper.fig1 import fig1_params
-from springblock.paper.plots import damping_scan_figure
+from springblock.paper.plots import damping_scan_curves
 from springblock.paper.registry import FigureOutput, register
 from springblock.paper.report import save_figure_data, write_summary
 from springblock.paper.verdicts import Check, compare, fmt
@@ -61,19 +61,23 @@ def fig1b_scan(ctx):
     d = ctx.fig_dir(name)
     files = save_figure_data(ctx, name, ens)
     files.append(write_text_atomic(d / f"{name}_late.csv", _late_csv(ens)))
-    for pull in (False, True):
-        word = "with the pull" if pull else "without the pull"
-        for N in (n, n_big):
-            stats = [late[_case(r, N, pull)] for r in ratios]
-            files.append(
-                damping_scan_figure(
-                    ratios,
-                    [sd for sd, _ in stats],
-                    [mx for _, mx in stats],
-                    d / f"{name}_N{N}{'_pull' if pull else ''}.png",
-                    f"Relative damping, N = {N}, {word} of moving neighbours, {R} realisations",
-                )
-            )
+    curves = [
+        (
+            f"N = {N}" + (", pull" if pull else ""),
+            [ens[_case(r, N, pull)].mu_s for r in ratios],
+            *zip(*(late[_case(r, N, pull)] for r in ratios)),
+        )
+        for pull in (False, True)
+        for N in (n, n_big)
+    ]
+    files.append(
+        damping_scan_curves(
+            ratios,
+            curves,
+            d / f"{name}.png",
+            f"Relative damping, without and with the pull of moving neighbours ('pull'), {R} realisations",
+        )
+    )
     table, checks = [], []
     for pull in (False, True):
         rows, winners = _decide(ens, late, ratios, n, n_big, pull)

@@ -113,6 +113,31 @@ def damping_scan_figure(
     return save_figure(fig, path)
 
 
+def damping_scan_curves(ratios: Sequence[float], curves: Sequence[tuple], path, title: str) -> Path:
+    """(mu_s)_M, the late-kinetic sd of mu(t) and the largest fraction of contact blocks slipping
+    at once against the relative damping gamma/omega (log axis), one curve per
+    ``(label, mu_s, sd, slip_max)`` of ``curves`` (lists of Stats over ``ratios``); the paper's
+    values 1e-4 and 1e-3 marked."""
+    fig = new_figure(12.0, 3.8)
+    axes = fig.subplots(1, 3)
+    styles = ("o-", "s--", "^-", "v--")
+    for k, (label, mu_s, sd, slip_max) in enumerate(curves):
+        for ax, stats in ((axes[0], mu_s), (axes[1], sd), (axes[2], [_scaled(x, 100) for x in slip_max])):
+            _ebar(ax, ratios, stats, fmt=styles[k % len(styles)], color=f"C{k}", label=label)
+    ylabels = (r"$(\mu_s)_M$", r"sd of $\mu(t)$, late kinetic phase", "largest % of blocks slipping at once")
+    for ax, ylabel in zip(axes, ylabels):
+        for r in (1e-4, 1e-3):
+            ax.axvline(r, color="0.6", ls=":", lw=1.0)
+        ax.set_xscale("log")
+        ax.set_xlabel(r"relative damping $\gamma/\omega$")
+        ax.set_ylabel(ylabel)
+    axes[2].set_ylim(bottom=0)
+    axes[1].set_ylim(bottom=0)
+    axes[0].legend(fontsize="small")
+    fig.suptitle(title, fontsize="medium")
+    return save_figure(fig, path)
+
+
 class _scaled:
     """A mean/sem pair times a factor (for plotting a Stat in other units)."""
 
