@@ -20,7 +20,7 @@ PNG = b"\x89PNG\r\n\x1a\n"
 FIGURES = ["fig1a", "fig1aa", "fig1b", "fig2", "fig4", "fig5a", "fig5b", "fig7a", "fig7b", "fig9"]
 # Studies that decide the text's claims beside the figures (docs/reproduction.md): a summary and a
 # CSV each, no figure of the paper's.
-STUDIES = ["fig1b-scan", "fig2-relax", "fig4-shapes"]
+STUDIES = ["fig1b-scan", "fig2-relax", "fig4-shapes", "fig5a-dip"]
 # Variables every figure's data file must hold.
 ENSEMBLE_DATA = {"seed", "mu_s", "mu_d", "mu_s_mean", "mu_s_sem", "mu_d_mean", "mu_d_sem", "kinetic_sd_mean"}
 DATA = dict.fromkeys(FIGURES, ENSEMBLE_DATA) | {
@@ -33,7 +33,7 @@ def test_registry_has_every_target():
     reg = load_all()
     assert figure_targets() == [  # the paper's order, each study after its figure
         *["fig1a", "fig1aa", "fig1b", "fig1b-scan", "fig2", "fig2-relax", "fig4", "fig4-shapes"],
-        *["fig5a", "fig5b", "fig7a", "fig7b", "fig9"],
+        *["fig5a", "fig5a-dip", "fig5b", "fig7a", "fig7b", "fig9"],
     ]
     assert video_targets() == ["video1", "video2", "video3", "video4"]
     assert list(reg) == figure_targets() + ["video1", "video2", "video3", "video4", "reanalysis"]
@@ -291,3 +291,16 @@ def test_available_only_uses_finished_ensembles(made, tmp_path):
         pytest.fail("no gamma/omega = 0.5 ensemble in the cache")
     with pytest.raises(ConfigError, match="not finished"):  # a recipe that needs every ensemble
         load_all()["fig1a"].run(ctx)
+
+
+def test_fig5a_dip_shifts_a_mask_by_half_its_period(tmp_path):
+    # grooves n_g = n_p = 2 on 8 blocks (two whole periods): half a period swaps contact and gap
+    from springblock.paper.fig5_dip import shifted_mask
+    from springblock.surface import from_spec
+
+    table = shifted_mask(tmp_path, "transversal_grooves", 2, 8)
+    grooves = from_spec({"pattern": "transversal_grooves", "n": 2}, 8, 8)
+    assert np.array_equal(from_spec(table, 8, 8), ~grooves)
+    pillars = from_spec(shifted_mask(tmp_path, "square_pillars", 2, 8), 8, 8)
+    assert pillars.mean() == from_spec({"pattern": "square_pillars", "n": 2}, 8, 8).mean()
+    assert not (pillars & from_spec({"pattern": "square_pillars", "n": 2}, 8, 8)).any()

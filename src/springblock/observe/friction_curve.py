@@ -79,3 +79,29 @@ def first_slip_time(time: np.ndarray, ever: np.ndarray) -> float:
     """Time [s] of the first sample at which some contact block has slipped (0 if none has)."""
     moved = np.flatnonzero(ever > 0)
     return float(time[moved[0]]) if moved.size else 0.0
+
+
+def first_prominent_peak(
+    mu: np.ndarray, dt: float, t_full: float | None, prominence: float = 0.01
+) -> float | None:
+    """The first prominent maximum of mu(t) before full detachment: the value of the first local
+    maximum of the samples ``mu`` (every ``dt`` seconds) up to ``t_full`` [s] whose prominence (how
+    far mu falls on both sides before it rises above that maximum again) is at least
+    ``prominence`` times the largest value there; the largest value itself when no local
+    maximum is that prominent. None without samples or without full detachment.
+
+    (mu_s)_M is the largest value of mu before full detachment; where mu(t) has an early peak and
+    then climbs again to a higher one, the two definitions differ (docs/reproduction.md, figure
+    5a's dip). Prominence as in :func:`scipy.signal.find_peaks`.
+    """
+    from scipy.signal import find_peaks  # lazily: scipy takes a second to import
+
+    if t_full is None or len(mu) == 0:
+        return None
+    head = np.asarray(mu[: int(round(t_full / dt)) + 1], dtype=float)
+    head = head[np.isfinite(head)]
+    if head.size == 0:
+        return None
+    top = float(head.max())
+    peaks, _ = find_peaks(head, prominence=prominence * top)
+    return float(head[peaks[0]]) if peaks.size else top

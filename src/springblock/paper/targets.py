@@ -29,6 +29,7 @@ def load_all() -> dict[str, Experiment]:
         fig4,
         fig4_shapes,
         fig5,
+        fig5_dip,
         fig7,
         fig9,
         reanalysis,
