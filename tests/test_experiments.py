@@ -20,7 +20,8 @@ PNG = b"\x89PNG\r\n\x1a\n"
 FIGURES = ["fig1a", "fig1aa", "fig1b", "fig2", "fig4", "fig5a", "fig5b", "fig7a", "fig7b", "fig9"]
 # Studies that decide the text's claims beside the figures (docs/reproduction.md): a summary and a
 # CSV each, no figure of the paper's.
-STUDIES = ["fig1b-scan", "fig2-relax", "fig4-shapes", "fig5a-dip"]
+STUDIES = ["fig1b-scan", "fig2-relax", "fig4-shapes", "fig5a-dip", "fig7a-ratchet", "fig7a-meander"]
+STUDIES += ["fig7b-ratchet", "fig7b-meander"]
 # Variables every figure's data file must hold.
 ENSEMBLE_DATA = {"seed", "mu_s", "mu_d", "mu_s_mean", "mu_s_sem", "mu_d_mean", "mu_d_sem", "kinetic_sd_mean"}
 DATA = dict.fromkeys(FIGURES, ENSEMBLE_DATA) | {
@@ -33,7 +34,8 @@ def test_registry_has_every_target():
     reg = load_all()
     assert figure_targets() == [  # the paper's order, each study after its figure
         *["fig1a", "fig1aa", "fig1b", "fig1b-scan", "fig2", "fig2-relax", "fig4", "fig4-shapes"],
-        *["fig5a", "fig5a-dip", "fig5b", "fig7a", "fig7b", "fig9"],
+        *["fig5a", "fig5a-dip", "fig5b", "fig7a", "fig7a-meander", "fig7a-ratchet"],
+        *["fig7b", "fig7b-meander", "fig7b-ratchet", "fig9"],
     ]
     assert video_targets() == ["video1", "video2", "video3", "video4"]
     assert list(reg) == figure_targets() + ["video1", "video2", "video3", "video4", "reanalysis"]

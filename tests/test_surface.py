@@ -160,6 +160,54 @@ def test_table_7_treads_have_half_contact_and_meander():
             np.testing.assert_array_equal(mask[:, j], np.roll(grooves[:, 0], shift))
 
 
+def test_tread_readings_by_hand():
+    # s3_4_2 on 12 x 12 (period 6): the ratchet shifts rows 0..3 of each segment by
+    # (j mod 4) * 2 // 3 = 0, 0, 1, 2 (one inclined edge, then straight back), both edges together
+    grooves = surface.transversal_grooves(12, 12, 3)[:, 0]
+    spec = {"pattern": "tread", "n_g": 3, "n_d": 4, "n_in": 2}
+    ratchet = surface.from_spec({**spec, "reading": "ratchet"}, 12, 12)
+    for j, shift in enumerate([0, 0, 1, 2] * 3):
+        np.testing.assert_array_equal(ratchet[:, j], np.roll(grooves, shift))
+    assert surface.contact_fraction(ratchet) == 0.5
+    # the meander moves by n_in / L = 1 per row over the first L = min(4, 2) = 2 rows of each
+    # segment: shifts 1, 0, 0, 0 | 1, 2, 2, 2 | 1, 0, 0, 0 (the first segment comes down from 2)
+    meander = surface.from_spec({**spec, "reading": "meander"}, 12, 12)
+    for j, shift in enumerate([1, 0, 0, 0, 1, 2, 2, 2, 1, 0, 0, 0]):
+        np.testing.assert_array_equal(meander[:, j], np.roll(grooves, shift))
+    assert surface.contact_fraction(meander) == 0.5
+
+
+def test_a_meander_keeps_pawls_and_grooves_connected():
+    # n_in = n_p: the staggered pawls break into rectangles; the meander's inclined strokes keep
+    # each pawl one strip
+    from springblock.observe.fronts import clusters
+
+    spec = {"pattern": "tread", "n_g": 3, "n_d": 4, "n_in": 3}
+    staggered = surface.from_spec(spec, 12, 16)
+    meander = surface.from_spec({**spec, "reading": "meander"}, 12, 16)
+    assert clusters(staggered).max() > 2
+    assert clusters(meander).max() == 2  # one strip per period along x
+
+
+def test_the_default_reading_keeps_the_tread_and_its_key():
+    assert "reading" not in surface.canonical(
+        {"pattern": "tread", "n_g": 6, "n_d": 10, "n_in": 4, "reading": "staggered"}
+    )
+    np.testing.assert_array_equal(
+        surface.from_spec("s6_10_4", 60, 60),
+        surface.from_spec(
+            {"pattern": "tread", "n_g": 6, "n_d": 10, "n_in": 4, "reading": "staggered"}, 60, 60
+        ),
+    )
+    assert "ratchet" in surface.describe(
+        {"pattern": "tread", "n_g": 6, "n_d": 10, "n_in": 4, "reading": "ratchet"}
+    )
+    with pytest.raises(ConfigError, match="surface.reading"):
+        surface.canonical({"pattern": "tread", "n_g": 6, "n_d": 10, "n_in": 4, "reading": "zigzag"})
+    with pytest.raises(ConfigError, match="surface.n_d"):
+        surface.canonical({"pattern": "tread", "n_g": 6, "n_d": 1, "n_in": 4, "reading": "ratchet"})
+
+
 def test_table_8_rectangular_pillars():
     for name, (px, py, gx, gy) in surface.TABLE_8.items():
         spec = f"rectangular_pillars:{px},{py},{gx},{gy}"

@@ -8,17 +8,23 @@ surface sliding in the same direction, under the same mesh and realisations.
 
 Where a reduced size cannot hold the paper's sizes, every length of the patterns is halved
 (``s6_10_4`` becomes ``s3_5_2``); the summary names both.
+
+fig7a-ratchet, fig7a-meander, fig7b-ratchet, fig7b-meander: the same with the treads read from
+the paper's figure 6 (not available) otherwise: ratchet teeth with one inclined edge, or a meander
+whose segments are joined by strokes (``reading`` of the tread pattern,
+:data:`springblock.surface.patterns.TREAD_READINGS`); each draws its reading of the paper's best
+tread beside the default one.
 """
 
 from __future__ import annotations
 
 from springblock.model.params import Parameters
-from springblock.paper.plots import tread_figure
+from springblock.paper.plots import masks_figure, tread_figure
 from springblock.paper.registry import FigureOutput, register
 from springblock.paper.report import ensemble_table, save_figure_data, size_note, write_summary
 from springblock.paper.verdicts import Check, compare, verdict_from
 from springblock.studies.tasks import RunSpec
-from springblock.surface import TABLE_7
+from springblock.surface import TABLE_7, canonical, from_spec
 
 GROUPS = {"fig7a": (6, "s6_10_4"), "fig7b": (20, "s20_4_10")}
 ANGLES = (0.0, 90.0)
@@ -44,12 +50,20 @@ def _setup(ctx, name):
     return n, k, R, kin
 
 
-def _make(ctx, name: str):
-    ng_ref, paper_best = GROUPS[name]
-    n, k, R, kin = _setup(ctx, name)
+def _tread(t: str, reading: str):
+    """The surface of tread ``t`` in a reading (its pattern string in the default one)."""
+    return t if reading == "staggered" else {**canonical(t), "reading": reading}
+
+
+def _make(ctx, figure: str, reading: str = "staggered"):
+    """Figure ``figure`` (fig7a or fig7b) with the treads in ``reading``; its files under the
+    figure's name, or ``<figure>-<reading>`` for another reading than the default."""
+    name = figure if reading == "staggered" else f"{figure}-{reading}"
+    ng_ref, paper_best = GROUPS[figure]
+    n, k, R, kin = _setup(ctx, figure)
     group = [t for t in TABLE_7 if t.startswith(f"s{ng_ref}_")]
     if ctx.size == "tiny":  # two patterns are enough to exercise the recipe
-        group = [group[0], paper_best]
+        group = [group[1], paper_best]  # n_d >= 2 at half size: every reading can draw them
     names = [scaled(t, k) for t in group]
     ref = ng_ref // k
     cases = []
@@ -58,7 +72,7 @@ def _make(ctx, name: str):
         tag = "x" if a == 0 else "y"
         cases.append((f"smooth, {tag}", RunSpec(p, "smooth")))
         cases.append((f"grooves n_g={ref}, {tag}", RunSpec(p, {"pattern": "transversal_grooves", "n": ref})))
-        cases += [(f"{t}, {tag}", RunSpec(p, t)) for t in names]
+        cases += [(f"{t}, {tag}", RunSpec(p, _tread(t, reading))) for t in names]
     ens = ctx.ensembles(cases, R, name)
     d = ctx.fig_dir(name)
     norm = {c: f"smooth, {c.rsplit(', ', 1)[1]}" for c in ens if not c.startswith("smooth")}
@@ -99,10 +113,20 @@ def _make(ctx, name: str):
             reference,
             d / f"{name}.png",
             ref_label=f"regular grooves $n_g=n_p$={ref}",
-            title=f"Fig. {name[3:]}: tread patterns vs regular grooves $n_g$ = {ref}, "
+            title=f"Fig. {figure[3:]}{'' if reading == 'staggered' else f' ({reading})'}: tread patterns "
+            f"vs regular grooves $n_g$ = {ref}, "
             f"{n} x {n}, {R} realisations" + ("" if k == 1 else f" (paper sizes / {k})"),
         )
     )
+    if reading != "staggered":
+        best_name = scaled(paper_best, k)
+        files.append(
+            masks_figure(
+                [from_spec(_tread(best_name, r), n, n) for r in ("staggered", reading)],
+                [f"{best_name}, staggered (default)", f"{best_name}, {reading}"],
+                d / f"{name}_masks.png",
+            )
+        )
 
     # --- claims ---
     best = scaled(paper_best, k)
@@ -145,7 +169,7 @@ def _make(ctx, name: str):
                     else "no"
                 )
             )
-        elif name == "fig7b":
+        elif figure == "fig7b":
             claim = f"Fig 7b: in the rotated direction {paper_best} stays the lowest"
             v = (
                 "yes"
@@ -199,7 +223,8 @@ def _make(ctx, name: str):
             )
     table += ["", "raw coefficients:"] + ensemble_table(ens)
     setup = [
-        f"{size_note(ctx, n)}, default parameters; sliding along x (0 deg) and y (90 deg)",
+        f"{size_note(ctx, n)}, default parameters; sliding along x (0 deg) and y (90 deg); treads read "
+        f"as {reading}" + (" (the default)" if reading == "staggered" else ""),
         "patterns: "
         + ", ".join(names)
         + (f" = the paper's {', '.join(group)} with every size halved" if k > 1 else " (the paper's sizes)")
@@ -232,3 +257,17 @@ def fig7a(ctx):
 def fig7b(ctx):
     """Figure 7b: tread patterns s20_* against regular grooves n_g = 20."""
     return _make(ctx, "fig7b")
+
+
+def _register_readings() -> None:
+    for figure in ("fig7a", "fig7b"):
+        for reading in ("ratchet", "meander"):
+            register(
+                f"{figure}-{reading}",
+                f"figure {figure[3:]} with the treads read as {reading} teeth"
+                if reading == "ratchet"
+                else f"figure {figure[3:]} with the treads read as a meander",
+            )(lambda ctx, f=figure, r=reading: _make(ctx, f, r))
+
+
+_register_readings()

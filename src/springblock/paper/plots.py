@@ -138,6 +138,18 @@ def damping_scan_curves(ratios: Sequence[float], curves: Sequence[tuple], path, 
     return save_figure(fig, path)
 
 
+def masks_figure(masks: Sequence[np.ndarray], titles: Sequence[str], path) -> Path:
+    """Contact masks side by side (contact dark, x horizontal, y up), one panel each."""
+    fig = new_figure(3.6 * len(masks), 3.8)
+    axes = np.atleast_1d(fig.subplots(1, len(masks)))
+    for ax, mask, title in zip(axes, masks, titles):
+        ax.imshow(np.asarray(mask).T, origin="lower", cmap="Greys", interpolation="nearest")
+        ax.set_title(title, fontsize="small")
+        ax.set_xlabel("i (x)")
+    axes[0].set_ylabel("j (y)")
+    return save_figure(fig, path)
+
+
 class _scaled:
     """A mean/sem pair times a factor (for plotting a Stat in other units)."""
 

@@ -232,13 +232,30 @@ def _read_tread(pattern: Pattern, values: dict[str, Any]) -> tuple[dict[str, Any
             )
     out["n_d"] = feature_size("surface.n_d", values["n_d"])
     out["n_in"] = _n_in("surface.n_in", values["n_in"], out["n_g"] + out["n_p"])
+    reading = values.get("reading", TREAD_READINGS[0])
+    if reading not in TREAD_READINGS:
+        raise ConfigError(
+            "surface.reading",
+            f"must be one of {', '.join(TREAD_READINGS)} (figure 6 read three ways), got {reading!r}",
+        )
+    if reading == "ratchet" and out["n_d"] < 2:
+        raise ConfigError("surface.n_d", "a ratchet tooth needs a width n_d >= 2 blocks (its inclined edge)")
+    if reading != TREAD_READINGS[0]:  # the default reading stays out of the table: old run keys hold
+        out["reading"] = reading
     return out, given_as
 
 
+# How figure 6 (not available) is read: the winding edge as staggered segments (the default), as
+# ratchet teeth with one inclined edge, or as a meander whose segments are joined by strokes.
+TREAD_READINGS = ("staggered", "ratchet", "meander")
+
+
 def _label_tread(c: dict[str, Any]) -> str:
+    reading = f", {c['reading']}" if "reading" in c else ""
     if c["n_g"] == c["n_p"]:
-        return f"tread s{c['n_g']}_{c['n_d']}_{c['n_in']} (n_g={c['n_g']} n_d={c['n_d']} n_in={c['n_in']})"
-    return f"tread n_g={c['n_g']} n_p={c['n_p']} n_d={c['n_d']} n_in={c['n_in']}"
+        sizes = f"n_g={c['n_g']} n_d={c['n_d']} n_in={c['n_in']}{reading}"
+        return f"tread s{c['n_g']}_{c['n_d']}_{c['n_in']} ({sizes})"
+    return f"tread n_g={c['n_g']} n_p={c['n_p']} n_d={c['n_d']} n_in={c['n_in']}{reading}"
 
 
 @register(
@@ -247,6 +264,7 @@ def _label_tread(c: dict[str, Any]) -> str:
         **_STRIPE_KEYS,
         "n_d": "length along y of the segments shifted in turn, the ratchet width (blocks)",
         "n_in": "shift along x of every other segment, the ratchet depth (blocks)",
+        "reading": "how figure 6 is read: staggered (default), ratchet or meander",
     },
     positional=("n_g", "n_d", "n_in"),
     read=_read_tread,
@@ -262,6 +280,7 @@ def tread(
     n_d: int,
     n_in: int,
     n_p: int | None = None,
+    reading: str = "staggered",
     *,
     given_as: Mapping[str, str] | None = None,
 ) -> np.ndarray:
@@ -281,6 +300,16 @@ def tread(
     contact starts at i = j = 0. With n_in >= n_p the shifted pawls no longer overlap the unshifted
     ones and the pawls break into staggered rectangles. ``n_in`` must be in [1, n_p + n_g - 1]
     (a shift by a whole period is no shift).
+
+    ``reading`` (:data:`TREAD_READINGS`) reads figure 6 otherwise, both edges still shifted together:
+
+    - ``"ratchet"``: teeth with one inclined edge: over each segment of ``n_d`` rows the shift
+      rises row by row from 0 to ``n_in``, s_j = (j mod n_d) n_in // (n_d - 1), then drops back
+      (a sawtooth edge; contact 1/2 as above);
+    - ``"meander"``: the staggered segments joined by inclined strokes: the shift moves to its
+      new value over the first L = min(n_d, n_in) rows of each segment, by n_in / L per row (45
+      degrees where n_in <= n_d), instead of jumping: pawls and grooves wind as strips of
+      constant width (contact 1/2 as above).
     """
     nx, ny = mesh_size(nx, ny)
     s = feature_sizes(n_g=n_g, n_p=n_g if n_p is None else n_p, n_d=n_d)
@@ -290,8 +319,17 @@ def tread(
         raise _too_big(_n_p_key(given_as), s["n_p"], "nx", nx, "no groove")
     if s["n_d"] >= ny:
         raise _too_big("surface.n_d", s["n_d"], "ny", ny, "no shifted segment (plain grooves)")
-    shift = ((np.arange(ny) // s["n_d"]) % 2) * s["n_in"]
+    j = np.arange(ny)
     i = np.arange(nx)[:, None]
+    if reading == "ratchet":
+        shift = (j % s["n_d"]) * s["n_in"] // (s["n_d"] - 1)
+        return ((i - shift[None, :]) % period) < s["n_p"]
+    shift = ((j // s["n_d"]) % 2) * s["n_in"]
+    if reading == "meander":  # the first L rows of each segment move from the last shift to its own
+        ramp = min(s["n_d"], s["n_in"])
+        t = j % s["n_d"]
+        step = np.minimum(t + 1, ramp) * s["n_in"] // ramp  # rises to n_in over the ramp
+        shift = np.where((j // s["n_d"]) % 2 == 1, step, s["n_in"] - step)
     return ((i - shift[None, :]) % period) < s["n_p"]
 
 
