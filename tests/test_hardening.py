@@ -484,8 +484,14 @@ def test_an_interrupted_sweep_stops_its_workers_at_once_and_lists_what_they_fini
     sweep = load_sweep(tmp_path / "s.toml")
     executor = LocalExecutor(2)
     t0 = time.monotonic()
-    with pytest.raises(KeyboardInterrupt):
-        run_sweep(sweep, tmp_path / "st", executor=executor, task=lingering_task)
+    # Ctrl-C raises KeyboardInterrupt, also where the tests run as a background job, which
+    # inherits SIGINT ignored (Python then installs no handler of its own)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            run_sweep(sweep, tmp_path / "st", executor=executor, task=lingering_task)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     executor.terminate()  # what the command does for the executor it made
     assert time.monotonic() - t0 < 60  # not the 120 s of the lingering run
     assert [r["status"] for r in summary_rows(tmp_path / "st")] == ["done", "done", "done"]
