@@ -263,7 +263,11 @@ def test_available_only_uses_finished_ensembles(made, tmp_path):
     shutil.copytree(out / "ensembles", copy / "ensembles")
     for f in (copy / "ensembles").glob("*.nc"):  # one n_g = 2 ensemble "not finished yet"
         e = load_ensemble(f)
-        if e.spec.surface == {"pattern": "square_pillars", "n_g": 2, "n_p": 2}:
+        # fig5a's (fig5a-dip keeps one of the same surface with exact stiffness beside it)
+        if (
+            e.spec.surface == {"pattern": "square_pillars", "n_g": 2, "n_p": 2}
+            and e.spec.params.stiffness == "paper"
+        ):
             f.unlink()
             first = copy / "ensembles" / "runs" / f"{e.spec.with_seed(e.seeds[0]).key()}.nc"
             (copy / "ensembles" / "runs" / f"{e.spec.with_seed(e.seeds[1]).key()}.nc").unlink()

@@ -79,43 +79,77 @@ def step_start(
         ssy = 0.0
         nslip = 0
         never = 0
-        for j in range(ny):
-            mx = fmx[i, j]
-            my = fmy[i, j]
-            if c.damping_pull and mask[i, j] and slipping[i, j] == 0:
-                if sparse:
-                    px, py = block_damping(c.damping_law, vx, vy, i, j, nx, ny, c.gamma_m)
-                else:
-                    px, py = pair_sum(D, i, j, 0), pair_sum(D, i, j, 1)
-                mx += px
-                my += py
-            ks = at(Ks, i, j)
-            ssx += ks * (Vx * t - ux[i, j])
-            ssy += ks * (Vy * t - uy[i, j])
-            if mask[i, j]:
-                if slipping[i, j] == 0 and detaches(mx, my, thr[i, j]):
-                    slipping[i, j] = 1
-                    ever[i, j] = 1
-                never += ever[i, j]
-                if slipping[i, j]:
-                    nslip += 1
-                    moving[i, j] = 1
-                    # kinetic friction against the step-start velocity (against F_mot at rest)
-                    sp = math.sqrt(vx[i, j] * vx[i, j] + vy[i, j] * vy[i, j])
-                    if sp > 0.0:
-                        sfx -= fric[i, j] * vx[i, j] / sp
-                        sfy -= fric[i, j] * vy[i, j] / sp
+        # two copies of the row loop: the one without the pull is the loop as it was, so that a run
+        # without it compiles to the same fast code (a branch inside the loop cost 8-28 %)
+        if c.damping_pull:
+            for j in range(ny):
+                mx = fmx[i, j]
+                my = fmy[i, j]
+                if c.damping_pull and mask[i, j] and slipping[i, j] == 0:
+                    if sparse:
+                        px, py = block_damping(c.damping_law, vx, vy, i, j, nx, ny, c.gamma_m)
                     else:
-                        fm = math.sqrt(mx * mx + my * my)
-                        if fm > 0.0:
-                            sfx -= fric[i, j] * mx / fm
-                            sfy -= fric[i, j] * my / fm
+                        px, py = pair_sum(D, i, j, 0), pair_sum(D, i, j, 1)
+                    mx += px
+                    my += py
+                ks = at(Ks, i, j)
+                ssx += ks * (Vx * t - ux[i, j])
+                ssy += ks * (Vy * t - uy[i, j])
+                if mask[i, j]:
+                    if slipping[i, j] == 0 and detaches(mx, my, thr[i, j]):
+                        slipping[i, j] = 1
+                        ever[i, j] = 1
+                    never += ever[i, j]
+                    if slipping[i, j]:
+                        nslip += 1
+                        moving[i, j] = 1
+                        # kinetic friction against the step-start velocity (against F_mot at rest)
+                        sp = math.sqrt(vx[i, j] * vx[i, j] + vy[i, j] * vy[i, j])
+                        if sp > 0.0:
+                            sfx -= fric[i, j] * vx[i, j] / sp
+                            sfy -= fric[i, j] * vy[i, j] / sp
+                        else:
+                            fm = math.sqrt(mx * mx + my * my)
+                            if fm > 0.0:
+                                sfx -= fric[i, j] * mx / fm
+                                sfy -= fric[i, j] * my / fm
+                    else:
+                        moving[i, j] = 0
+                        sfx -= mx
+                        sfy -= my
                 else:
-                    moving[i, j] = 0
-                    sfx -= mx
-                    sfy -= my
-            else:
-                moving[i, j] = 1
+                    moving[i, j] = 1
+        else:
+            for j in range(ny):
+                mx = fmx[i, j]
+                my = fmy[i, j]
+                ks = at(Ks, i, j)
+                ssx += ks * (Vx * t - ux[i, j])
+                ssy += ks * (Vy * t - uy[i, j])
+                if mask[i, j]:
+                    if slipping[i, j] == 0 and detaches(mx, my, thr[i, j]):
+                        slipping[i, j] = 1
+                        ever[i, j] = 1
+                    never += ever[i, j]
+                    if slipping[i, j]:
+                        nslip += 1
+                        moving[i, j] = 1
+                        # kinetic friction against the step-start velocity (against F_mot at rest)
+                        sp = math.sqrt(vx[i, j] * vx[i, j] + vy[i, j] * vy[i, j])
+                        if sp > 0.0:
+                            sfx -= fric[i, j] * vx[i, j] / sp
+                            sfy -= fric[i, j] * vy[i, j] / sp
+                        else:
+                            fm = math.sqrt(mx * mx + my * my)
+                            if fm > 0.0:
+                                sfx -= fric[i, j] * mx / fm
+                                sfy -= fric[i, j] * my / fm
+                    else:
+                        moving[i, j] = 0
+                        sfx -= mx
+                        sfy -= my
+                else:
+                    moving[i, j] = 1
         row_f[i, 0] = sfx
         row_f[i, 1] = sfy
         row_f[i, 2] = ssx
