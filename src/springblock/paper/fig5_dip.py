@@ -67,11 +67,9 @@ def fig5_dip(ctx):
         smooth = ens[_case("exact" if variant == "exact" else "paper", "smooth")]
         for definition in DEFINITIONS:
             dips, lines = [], []
+            reference = _static(smooth, definition)  # once per variant and definition
             for s in STRUCTURES:
-                vals = [
-                    ratio(_static(ens[_case(variant, s, ng)], definition), _static(smooth, definition))
-                    for ng in ngs
-                ]
+                vals = [ratio(_static(ens[_case(variant, s, ng)], definition), reference) for ng in ngs]
                 lines.append(
                     f"    {s:<22s} " + "  ".join(f"n_g={g}: {r.format(3)}" for g, r in zip(ngs, vals))
                 )
