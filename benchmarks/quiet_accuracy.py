@@ -9,7 +9,9 @@ standard error of the per-seed differences quiet - fine, and that mean in units 
 standard error (the accuracy contract of docs/performance.md asks for less than 0.1 in both); how
 many runs have the same full-detachment step; the share of the steps covered by coarse steps;
 the mean wall time per run of each. The per-run rows are written as CSV (``--csv FILE``) so that
-the table in docs/performance.md can be rebuilt from committed data.
+the table in docs/performance.md can be rebuilt from committed data. Each row is appended as its
+run finishes, and the runs already in the file are not run again: a study stopped part way
+(N = 120 takes hours on two cores) goes on where it stopped with the same command.
 
     .venv/bin/python benchmarks/quiet_accuracy.py [--n 40] [--seeds 10] [--modes 4:1e-3,8:1]
         [--workers 2] [--patterns NAME,...] [--csv docs/data/quiet_accuracy_N40.csv] [--quick]
@@ -20,6 +22,8 @@ from __future__ import annotations
 import argparse
 import csv
 import math
+import os
+import time
 
 import _common as C
 
@@ -49,6 +53,22 @@ def _task(spec):
         "quiet_share": st["steps_quiet"] / max(st["steps"], 1),
         "wall": st["wall_time"],
     }
+
+
+def read_rows(path):
+    """The per-run rows already in the CSV ``path`` (none if it does not exist), by
+    (surface, mode, seed), with their numbers as numbers."""
+    if not path or not os.path.exists(path):
+        return {}
+    rows = {}
+    with open(path, newline="") as fh:
+        for r in csv.DictReader(fh):
+            r["seed"] = int(r["seed"])
+            r["full_step"] = int(r["full_step"]) if r["full_step"] not in ("", "None") else None
+            for k in ("mu_s", "mu_d", "quiet_share", "wall"):
+                r[k] = float(r[k])
+            rows[(r["surface"], r["mode"], r["seed"])] = r
+    return rows
 
 
 def mean_se(xs):
@@ -93,18 +113,34 @@ def main(argv=None):
         for s in seeds
         for q, st in [(1, p.quiet_settle), *modes]
     ]
-    out, wall = C.run_all(LocalExecutor(a.workers), _task, specs)
-    runs = list(out.values())
-    by = {(r["surface"], r["mode"], r["seed"]): r for r in runs}
-    if a.csv:
-        with open(a.csv, "w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=list(runs[0]))
-            w.writeheader()
-            for r in sorted(runs, key=lambda r: (r["surface"], r["mode"], r["seed"])):
-                w.writerow(r)
+    fields = ["surface", "mode", "seed", "mu_s", "mu_d", "full_step", "quiet_share", "wall"]
+    done = read_rows(a.csv) if a.csv else {}
+    key = lambda sp: (sp.label, f"{sp.params.quiet_step}:{sp.params.quiet_settle:g}", sp.params.seed)
+    todo = [sp for sp in specs if key(sp) not in done]
+    if done:
+        print(f"{len(specs) - len(todo)} of {len(specs)} runs found in {a.csv}; {len(todo)} to run")
+    wall = 0.0
+    if todo:
+        if a.csv and not os.path.exists(a.csv):
+            with open(a.csv, "w", newline="") as fh:
+                csv.DictWriter(fh, fieldnames=fields).writeheader()
+        t0 = time.perf_counter()
+        ex = LocalExecutor(a.workers)
+        try:
+            for _, r in ex.imap(_task, todo):
+                if isinstance(r, BaseException):
+                    raise r
+                done[(r["surface"], r["mode"], r["seed"])] = r
+                if a.csv:  # one line per finished run, flushed: nothing computed is lost
+                    with open(a.csv, "a", newline="") as fh:
+                        csv.DictWriter(fh, fieldnames=fields).writerow(r)
+        finally:
+            ex.close()
+        wall = time.perf_counter() - t0
+    by = done
     print(
         f"N={a.n}, {nseeds} seeds, full detachment + {p.kinetic_duration * 1e3:g} ms; "
-        f"{len(specs)} runs in {wall:.0f} s on {a.workers} workers; load {C.load()}"
+        f"{len(specs)} runs ({len(todo)} run now, in {wall:.0f} s on {a.workers} workers); load {C.load()}"
     )
     print(
         f"{'surface':22s} {'mode':>6s}  {'fine (mu_s)_M':>17s}  {'d mu_s (se)':>18s} {'/se':>6s}  "
