@@ -38,7 +38,10 @@ def test_registry_has_every_target():
         *["fig7b", "fig7b-meander", "fig7b-ratchet", "fig9"],
     ]
     assert video_targets() == ["video1", "video2", "video3", "video4"]
-    assert list(reg) == figure_targets() + ["video1", "video2", "video3", "video4", "reanalysis"]
+    studies = [n for n, e in reg.items() if e.kind == "study"]  # sensitivity-*: not among 'all'
+    assert studies and all(n.startswith("sensitivity-") for n in studies)
+    videos = ["video1", "video2", "video3", "video4"]
+    assert list(reg) == figure_targets() + videos + studies + ["reanalysis", "sensitivity"]
     assert reg["reanalysis"].kind == "analysis"  # of committed data: not among 'all' or 'videos'
     assert reg["fig5b"].name == "fig5b" and reg["fig5b"].kind == "figure" and "dynamic" in reg["fig5b"].title
     assert reg["video2"].kind == "video" and reg["video2"].run.__name__ == "video2"

@@ -37,6 +37,9 @@ class Context:
     process pool (default: all cores; 1 runs in this process). The executor is created on first
     use and shared by every recipe run with this context; :meth:`close` ends it. ``data_dir`` is
     the folder of per-realisation CSVs that the ``reanalysis`` target reads (it runs nothing).
+    ``variant`` (a :class:`~springblock.paper.variants.Variant`) changes every run a recipe asks
+    for; ``ensemble_dir`` puts the cache elsewhere than ``<out>/ensembles`` (shared by several
+    contexts: the variants of the sensitivity study reuse each other's runs).
     """
 
     def __init__(
@@ -51,6 +54,8 @@ class Context:
         command: str = "",
         available_only: bool = False,
         data_dir: str | os.PathLike = "docs/data",
+        variant=None,
+        ensemble_dir: str | os.PathLike | None = None,
     ):
         if size not in SIZES:
             raise ConfigError("size", f"must be one of {', '.join(SIZES)}, got {size!r}")
@@ -73,6 +78,9 @@ class Context:
         self.available_only = bool(available_only)
         self.missing: dict[str, list[str]] = {}  # what -> cases not finished (available_only)
         self.data_dir = Path(data_dir)
+        # a paper.variants.Variant applied to every run asked for (the sensitivity study)
+        self.variant = variant
+        self._ensemble_dir = None if ensemble_dir is None else Path(ensemble_dir)
 
     # ----- sizes -----
     @property
@@ -131,7 +139,7 @@ class Context:
     @property
     def ensemble_dir(self) -> Path:
         """The folder of the cached ensembles, ``<out>/ensembles`` (created)."""
-        d = self.out_dir / "ensembles"
+        d = self._ensemble_dir or self.out_dir / "ensembles"
         d.mkdir(parents=True, exist_ok=True)
         return d
 
@@ -155,6 +163,8 @@ class Context:
         todo: list[tuple[str, RunSpec]] = []
         for case, spec in cases:
             spec = RunSpec(self.adjust(spec.params).replace(seed=self.base_seed), spec.surface, spec.label)
+            if self.variant is not None:
+                spec = self.variant.spec(spec, self.out_dir)
             path = self._ensemble_path(spec, R)
             if path.exists():
                 try:
@@ -186,7 +196,7 @@ class Context:
             self.log(
                 f"{label}: {len(out)} of {len(cases)} ensembles finished, {len(todo)} left out (--available)"
             )
-            return {case: out[case] for case, _ in cases if case in out}
+            return {case: self._post(out[case]) for case, _ in cases if case in out}
         if todo:
             n_tasks = len(todo) * R
             self.log(
@@ -225,7 +235,11 @@ class Context:
             self.runs_done += n_tasks
             for (case, _), e in zip(todo, results):
                 out[case] = e
-        return {case: out[case] for case, _ in cases}
+        return {case: self._post(out[case]) for case, _ in cases}
+
+    def _post(self, e: EnsembleResult) -> EnsembleResult:
+        """The ensemble as the variant reads it (as it is without a variant)."""
+        return e if self.variant is None else self.variant.ensemble(e)
 
     @property
     def run_cache(self) -> RealisationCache:

@@ -30,7 +30,8 @@ SHORT = {
 }
 
 
-def _setup(ctx):
+def settings(ctx):
+    """(mesh N, the n_g values, realisations, kinetic duration [s]) at the context's size."""
     n = ctx.pick(tiny=8, quick=24, report=40, full=120)
     ngs = ctx.pick(
         tiny=[1, 2],
@@ -50,7 +51,7 @@ PRIORITY = (1, 2, 4, 10, 20, 6, 3, 30, 8, 12, 5, 15)
 
 
 def _run(ctx):
-    n, ngs, R, kin = _setup(ctx)
+    n, ngs, R, kin = settings(ctx)
     p = Parameters(nx=n, ny=n, kinetic_duration=kin)
     order = sorted((ng for ng in ngs if ng < n), key=lambda g: (PRIORITY + (g,)).index(g))
     work = [("smooth", RunSpec(p, "smooth"))]

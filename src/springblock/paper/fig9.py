@@ -18,28 +18,30 @@ from springblock.studies.tasks import RunSpec
 from springblock.surface import TABLE_8
 
 
+def settings(ctx):
+    """(mesh N, realisations, kinetic duration [s], the sets of table 8) at the context's size."""
+    n = ctx.pick(tiny=12, quick=24, report=24, full=120)
+    R = ctx.R(tiny=2, quick=2, report=4, full=10)
+    sets = ["s1", "s4"] if ctx.size == "tiny" else list(TABLE_8)
+    return n, R, 2e-5, sets
+
+
+def surface_of(s: str) -> dict:
+    """The ``[surface]`` table of set ``s`` of table 8."""
+    px, py, gx, gy = TABLE_8[s]
+    return {"pattern": "rectangular_pillars", "n_px": px, "n_py": py, "n_gx": gx, "n_gy": gy}
+
+
 @register("fig9", "rectangular pillars of table 8, sliding along x and y, normalised static coefficient")
 def fig9(ctx):
     """Figure 9: rectangular pillars of table 8 sliding along x and along y."""
     name = "fig9"
-    n = ctx.pick(tiny=12, quick=24, report=24, full=120)
-    R = ctx.R(tiny=2, quick=2, report=4, full=10)
-    kin = 2e-5
-    sets = ["s1", "s4"] if ctx.size == "tiny" else list(TABLE_8)
+    n, R, kin, sets = settings(ctx)
     cases = []
     for a, tag in ((0.0, "x"), (90.0, "y")):
         p = Parameters(nx=n, ny=n, kinetic_duration=kin, sliding_angle=a)
         cases.append((f"smooth, {tag}", RunSpec(p, "smooth")))
-        for s in sets:
-            px, py, gx, gy = TABLE_8[s]
-            cases.append(
-                (
-                    f"{s}, {tag}",
-                    RunSpec(
-                        p, {"pattern": "rectangular_pillars", "n_px": px, "n_py": py, "n_gx": gx, "n_gy": gy}
-                    ),
-                )
-            )
+        cases += [(f"{s}, {tag}", RunSpec(p, surface_of(s))) for s in sets]
     ens = ctx.ensembles(cases, R, name)
     norm = {c: f"smooth, {c.rsplit(', ', 1)[1]}" for c in ens if not c.startswith("smooth")}
     d = ctx.fig_dir(name)

@@ -33,7 +33,9 @@ class Experiment:
     name: str
     title: str
     run: Callable[[Context], FigureOutput]
-    kind: str = "figure"  # "figure", "video" or "analysis" (of data already made: runs nothing)
+    # "figure", "video", "study" (figures re-run under a variant: not in 'all') or "analysis"
+    # (of data already made: runs nothing)
+    kind: str = "figure"
 
 
 REGISTRY: dict[str, Experiment] = {}

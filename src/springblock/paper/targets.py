@@ -19,7 +19,8 @@ def _natural(name: str):
 
 def load_all() -> dict[str, Experiment]:
     """Import every recipe module and return the registry: the figures in the paper's order, the
-    videos, then the analyses of committed data (``reanalysis``)."""
+    videos, the studies built on the figures (``sensitivity-<variant>``: hours at full size, not
+    part of ``all``), then the analyses of data already made (``reanalysis``, ``sensitivity``)."""
     # imported for their registrations, in the paper's order
     from springblock.paper import (  # noqa: F401
         fig1,
@@ -33,10 +34,11 @@ def load_all() -> dict[str, Experiment]:
         fig7,
         fig9,
         reanalysis,
+        sensitivity,
         videos,
     )
 
-    kinds = ("figure", "video", "analysis")
+    kinds = ("figure", "video", "study", "analysis")
     order = sorted(REGISTRY.values(), key=lambda e: (kinds.index(e.kind), _natural(e.name)))
     return {e.name: e for e in order}
 

@@ -1,0 +1,162 @@
+"""The sensitivity study (issue: the paper's open claims, part 5): the variants of a recipe's runs,
+the periods of the paper's patterns, the table, and the study run end to end at size 'tiny'."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+
+from springblock import surface
+from springblock.model.params import Parameters
+from springblock.paper import Context, load_all
+from springblock.paper.sensitivity import FIGURES, folder, read_checks, short, table
+from springblock.paper.variants import VARIANTS, fitting_mesh, periods, second_half, shifted
+from springblock.studies.realisation import Realisation
+from springblock.studies.tasks import RunSpec
+
+
+def test_periods_of_the_paper_patterns():
+    assert periods({"pattern": "transversal_grooves", "n": 4}) == (8, 0)
+    assert periods({"pattern": "longitudinal_grooves", "n_g": 3, "n_p": 5}) == (0, 8)
+    assert periods({"pattern": "square_cavities", "n": 10}) == (20, 20)
+    assert periods({"pattern": "square_pillars", "n": 2}) == (4, 4)
+    s2 = {"pattern": "rectangular_pillars", "n_px": 12, "n_py": 3, "n_gx": 6, "n_gy": 6}
+    assert periods(s2) == (18, 9)
+    assert periods("s6_10_4") == (12, 20)
+    assert periods("smooth") == (0, 0)
+
+
+def test_every_period_of_a_pattern_repeats_its_mask():
+    """The periods are those of the masks: rolling a mask by a period along its axis changes
+    nothing away from the edge of the mesh (checked on a mesh several periods wide)."""
+    for spec in (
+        {"pattern": "transversal_grooves", "n": 3},
+        {"pattern": "square_cavities", "n": 2},
+        {"pattern": "rectangular_pillars", "n_px": 4, "n_py": 2, "n_gx": 2, "n_gy": 3},
+        "s6_10_4",
+    ):
+        px, py = periods(spec)
+        m = surface.from_spec(spec, 120, 120)
+        if px:
+            assert np.array_equal(m[px:, :], m[:-px, :]), spec
+        if py:
+            assert np.array_equal(m[:, py:], m[:, :-py]), spec
+
+
+def test_fitting_mesh_is_the_nearest_mesh_the_periods_divide():
+    # where the paper's sizes do not divide 120: n_g = 8 (period 16) and s2 (periods 18 and 9)
+    assert fitting_mesh({"pattern": "square_pillars", "n": 8}, 120) == 112  # 112 and 128: tie -> smaller
+    s2 = {"pattern": "rectangular_pillars", "n_px": 12, "n_py": 3, "n_gx": 6, "n_gy": 6}
+    assert fitting_mesh(s2, 120) == 126
+    assert fitting_mesh({"pattern": "square_pillars", "n": 10}, 120) == 120
+    assert fitting_mesh("smooth", 120) == 120
+    assert fitting_mesh({"pattern": "square_pillars", "n": 8}, 10) == 16  # smaller than one period
+
+
+def test_shifted_mask_is_the_mask_rolled_by_half_its_period(tmp_path):
+    spec = {"pattern": "square_pillars", "n": 3}
+    got = shifted(spec, 24, 24, tmp_path)
+    mask = surface.from_spec(got, 24, 24)
+    assert np.array_equal(mask, np.roll(surface.from_spec(spec, 24, 24), (3, 3), axis=(0, 1)))
+    assert mask.mean() == surface.from_spec(spec, 24, 24).mean()
+    assert shifted("smooth", 24, 24, tmp_path) == "smooth"
+
+
+def test_second_half_averages_the_second_half_of_the_kinetic_window():
+    dt = 0.25  # exact in binary, so that the window's ends fall on samples
+    mu = np.concatenate([np.linspace(0, 1, 11), np.full(10, 0.4), np.full(10, 0.6), [np.nan] * 5])
+    r = Realisation(1, "k", 1.0, 0.5, "", "", t_full=10 * dt, sample_interval=dt, mu=mu)
+    # the kinetic window runs from sample 10 (full detachment) to sample 30 (the last finite one);
+    # its second half is samples 20..30: one 0.4 (sample 20) and ten 0.6
+    assert second_half(r).mu_d == pytest.approx((0.4 + 10 * 0.6) / 11, rel=1e-14)
+    assert second_half(r).mu_s == 1.0
+    none = Realisation(1, "k", None, None, "too short", "too short")
+    assert second_half(none) is none
+
+
+def test_variants_change_every_run_as_they_say(tmp_path):
+    p = Parameters(nx=120, ny=120)
+    spec = RunSpec(p, {"pattern": "square_pillars", "n": 10}, "x")
+    assert VARIANTS["exact"].spec(spec, tmp_path).params.stiffness == "exact"
+    assert VARIANTS["no-redraw"].spec(spec, tmp_path).params.redraw_on_restick is False
+    assert VARIANTS["h-half"].spec(spec, tmp_path).params.time_step == 5e-9
+    assert VARIANTS["mesh-5/6"].spec(spec, tmp_path).params.nx == 100
+    assert VARIANTS["mesh-7/6"].spec(spec, tmp_path).params.ny == 140
+    assert VARIANTS["paper"].spec(spec, tmp_path).key() == spec.key()  # the recipes' own runs
+    assert VARIANTS["second-half"].spec(spec, tmp_path).key() == spec.key()  # re-reads them
+    assert VARIANTS["shifted"].spec(spec, tmp_path).surface["pattern"] == "mask"
+
+
+def test_table_marks_the_verdicts_that_change():
+    found = {
+        "paper": [{"figure": "fig9", "claim": "c1", "verdict": "yes (2 of 2)"}],
+        "exact": [
+            {"figure": "fig9", "claim": "c1", "verdict": "no"},
+            {"figure": "fig9", "claim": "c2", "verdict": "partly"},
+        ],
+    }
+    header, rows = table(found)
+    assert header == ["figure", "claim", "paper", "exact"]
+    assert rows == [["fig9", "c1", "yes", "no*"], ["fig9", "c2", "", "partly"]]
+    assert short("not resolved (within the error bars)") == "not resolved"
+
+
+def test_registry_has_a_study_per_variant():
+    reg = load_all()
+    for name in VARIANTS:
+        e = reg[folder(name)]
+        assert e.kind == "study" and name in e.title
+    assert reg["sensitivity"].kind == "analysis"
+    assert reg["sensitivity-fitting"].kind == "study"
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sensitivity")
+    ctx = Context(out, size="tiny", workers=2, quiet=True, command="test")
+    reg = load_all()
+    done = {}
+    try:
+        for name in ("sensitivity-paper", "sensitivity-second-half", "sensitivity-shifted"):
+            before = ctx.runs_done
+            reg[name].run(ctx)
+            done[name] = ctx.runs_done - before
+        fit = reg["sensitivity-fitting"].run(ctx)
+        reg["sensitivity"].run(ctx)
+    finally:
+        ctx.close()
+    return out, done, fit
+
+
+@pytest.mark.slow  # three variants of figures 5, 7 and 9 at size 'tiny' (about a minute)
+def test_study_end_to_end(study):
+    out, done, fit = study
+    found = read_checks(out)
+    assert list(found) == ["paper", "second-half", "shifted"]
+    figs = {r["figure"] for r in found["paper"]}
+    assert figs == set(FIGURES)
+    # second-half re-reads the paper runs: no run of its own; its static verdicts are the paper's
+    assert done["sensitivity-second-half"] == 0 and done["sensitivity-paper"] > 0
+    for a, b in zip(found["paper"], found["second-half"]):
+        assert a["claim"] == b["claim"]
+        if a["figure"] in ("fig5a", "fig9"):
+            assert a["verdict"] == b["verdict"]
+    # the shifted masks are runs of their own
+    assert done["sensitivity-shifted"] > 0
+    with open(out / "sensitivity" / "sensitivity.csv", newline="") as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0] == ["figure", "claim", "paper", "second-half", "shifted"]
+    assert len(rows) == 1 + len(found["paper"])
+    assert "| figure | claim |" in (out / "sensitivity" / "sensitivity.md").read_text()
+    # at size tiny, figure 9's s4 (periods 12 and 8) does not divide N = 12: run on N = 24 too
+    assert [c.claim.split(",")[0] for c in fit.checks] == ["fig9 s4", "fig9 s4"]
+    assert all(c.outcome in ("yes", "no") for c in fit.checks)
+
+
+def test_table_without_any_variant_is_refused(tmp_path):
+    from springblock.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="no variant has been run"):
+        load_all()["sensitivity"].run(Context(tmp_path, size="tiny", quiet=True))
