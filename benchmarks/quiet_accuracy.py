@@ -8,7 +8,12 @@ and mode: the fine ensemble's mean +- standard error of (mu_s)_M and (mu_d)_M; t
 standard error of the per-seed differences quiet - fine, and that mean in units of the ensemble's
 standard error (the accuracy contract of docs/performance.md asks for less than 0.1 in both); how
 many runs have the same full-detachment step; the share of the steps covered by coarse steps;
-the mean wall time per run of each. The per-run rows are written as CSV (``--csv FILE``) so that
+the mean wall time per run of each.
+
+A mode ``perturb:EPS`` is the fine step with the slider velocity multiplied by 1 + EPS (e.g.
+``perturb:1e-12``): the same model, its trajectory nudged once. Its differences from the fine run
+are the chaos floor, what any change of the integration does to the coefficients by decorrelating
+the kinetic phase alone, whatever its own error. The per-run rows are written as CSV (``--csv FILE``) so that
 the table in docs/performance.md can be rebuilt from committed data. Each row is appended as its
 run finishes, and the runs already in the file are not run again: a study stopped part way
 (N = 120 takes hours on two cores) goes on where it stopped with the same command.
@@ -38,6 +43,24 @@ PATTERNS = {
 }
 
 
+V0 = 5e-4  # the default slider velocity [m/s], against which a perturbed mode is recognised
+
+
+def mode_tag(params) -> str:
+    """The mode of a run: ``q:settle``, or ``perturb:EPS`` for a perturbed fine run."""
+    if params.slider_velocity != V0:
+        return f"perturb:{params.slider_velocity / V0 - 1:.0e}"
+    return f"{params.quiet_step}:{params.quiet_settle:g}"
+
+
+def mode_params(p, mode: str):
+    """The parameters ``p`` under ``mode`` (``q:settle`` or ``perturb:EPS``)."""
+    kind, value = mode.split(":")
+    if kind == "perturb":
+        return p.replace(slider_velocity=V0 * (1 + float(value)))
+    return p.replace(quiet_step=int(kind), quiet_settle=float(value))
+
+
 def _task(spec):
     from springblock.studies.tasks import execute
 
@@ -45,7 +68,7 @@ def _task(spec):
     st = res.stats
     return {
         "surface": spec.label,
-        "mode": f"{spec.params.quiet_step}:{spec.params.quiet_settle:g}",
+        "mode": mode_tag(spec.params),
         "seed": spec.params.seed,
         "mu_s": res.mu_s,
         "mu_d": res.mu_d,
@@ -92,8 +115,7 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="3 seeds, 0.1 ms of kinetic phase")
     a = ap.parse_args(argv)
     nseeds = 3 if a.quick else a.seeds
-    modes = [(int(m.split(":")[0]), float(m.split(":")[1])) for m in a.modes.split(",")]
-    tags = [f"{q}:{st:g}" for q, st in modes]
+    modes = a.modes.split(",")
 
     import springblock as sb
     from springblock.studies.executors import LocalExecutor
@@ -108,14 +130,15 @@ def main(argv=None):
     seeds = realisation_seeds(0, nseeds)
     names = a.patterns.split(",")
     specs = [
-        RunSpec(p.replace(quiet_step=q, quiet_settle=st, seed=s), PATTERNS.get(name, name), label=name)
+        RunSpec(mode_params(p, m).replace(seed=s), PATTERNS.get(name, name), label=name)
         for name in names
         for s in seeds
-        for q, st in [(1, p.quiet_settle), *modes]
+        for m in [f"1:{p.quiet_settle:g}", *modes]
     ]
+    tags = [mode_tag(mode_params(p, m)) for m in modes]
     fields = ["surface", "mode", "seed", "mu_s", "mu_d", "full_step", "quiet_share", "wall"]
     done = read_rows(a.csv) if a.csv else {}
-    key = lambda sp: (sp.label, f"{sp.params.quiet_step}:{sp.params.quiet_settle:g}", sp.params.seed)
+    key = lambda sp: (sp.label, mode_tag(sp.params), sp.params.seed)
     todo = [sp for sp in specs if key(sp) not in done]
     if done:
         print(f"{len(specs) - len(todo)} of {len(specs)} runs found in {a.csv}; {len(todo)} to run")
