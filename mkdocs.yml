@@ -19,6 +19,7 @@ validation:
   anchors: warn
 not_in_nav: |
   /reference/**
+  /data/**
 
 theme:
   name: material
