@@ -43,13 +43,18 @@ PATTERNS = {
 }
 
 
-V0 = 5e-4  # the default slider velocity [m/s], against which a perturbed mode is recognised
+def default_velocity() -> float:
+    """The default slider velocity [m/s], against which a perturbed run is recognised."""
+    import springblock as sb
+
+    return sb.Parameters().slider_velocity
 
 
 def mode_tag(params) -> str:
     """The mode of a run: ``q:settle``, or ``perturb:EPS`` for a perturbed fine run."""
-    if params.slider_velocity != V0:
-        return f"perturb:{params.slider_velocity / V0 - 1:.0e}"
+    v0 = default_velocity()
+    if params.slider_velocity != v0:
+        return f"perturb:{params.slider_velocity / v0 - 1:.0e}"
     return f"{params.quiet_step}:{params.quiet_settle:g}"
 
 
@@ -57,7 +62,7 @@ def mode_params(p, mode: str):
     """The parameters ``p`` under ``mode`` (``q:settle`` or ``perturb:EPS``)."""
     kind, value = mode.split(":")
     if kind == "perturb":
-        return p.replace(slider_velocity=V0 * (1 + float(value)))
+        return p.replace(slider_velocity=default_velocity() * (1 + float(value)))
     return p.replace(quiet_step=int(kind), quiet_settle=float(value))
 
 
