@@ -41,7 +41,7 @@ def test_registry_has_every_target():
     studies = [n for n, e in reg.items() if e.kind == "study"]  # sensitivity-*: not among 'all'
     assert studies and all(n.startswith("sensitivity-") for n in studies)
     videos = ["video1", "video2", "video3", "video4"]
-    assert list(reg) == figure_targets() + videos + studies + ["reanalysis", "sensitivity"]
+    assert list(reg) == figure_targets() + videos + studies + ["archive", "reanalysis", "sensitivity"]
     assert reg["reanalysis"].kind == "analysis"  # of committed data: not among 'all' or 'videos'
     assert reg["fig5b"].name == "fig5b" and reg["fig5b"].kind == "figure" and "dynamic" in reg["fig5b"].title
     assert reg["video2"].kind == "video" and reg["video2"].run.__name__ == "video2"

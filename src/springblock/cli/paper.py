@@ -91,6 +91,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "(default docs/data: the committed data of docs/reproduction.md; the OUT of a "
         "'paper' run at size full works too)",
     )
+    p.add_argument(
+        "--resume-from",
+        metavar="PATH",
+        type=Path,
+        action="append",
+        default=[],
+        help="a run archive (the CSV of the 'archive' target, or a figure's per-realisation CSV as "
+        "in docs/data) or a folder of them; runs found there are taken as done, without their "
+        "series: a study archived elsewhere resumes, or grows to more realisations (repeatable)",
+    )
     p.add_argument("--list", action="store_true", help="list the targets and exit")
     p.add_argument("--quiet", action="store_true", help="no progress messages (summaries are still printed)")
     p.set_defaults(func=run)
@@ -151,6 +161,7 @@ def run(args: argparse.Namespace) -> int:
         command=command,
         available_only=args.available,
         data_dir=args.data,
+        resume_from=args.resume_from,
     )
     failures: list[str] = []
     done = []
@@ -185,7 +196,9 @@ def run(args: argparse.Namespace) -> int:
     if len(targets) > 1:
         _write_index(ctx, done, failures, total)
     print(
-        f"done: {len(done)} target(s) in {total:.0f} s ({ctx.runs_done} runs, {ctx.cached} ensembles reused)"
+        f"done: {len(done)} target(s) in {total:.0f} s ({ctx.runs_done} runs, {ctx.cached} ensembles reused"
+        + (f", {ctx.restored} runs from the archive" if ctx.restored else "")
+        + ")"
     )
     if failures:
         for f in failures:

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from springblock.errors import ConfigError
+from springblock.studies.archive import RunArchive
 from springblock.studies.cache import RealisationCache
 from springblock.studies.ensemble import EnsembleResult, ensemble_key, run_ensembles
 from springblock.studies.ensemble_io import load_ensemble, save_ensemble
@@ -39,7 +40,10 @@ class Context:
     the folder of per-realisation CSVs that the ``reanalysis`` target reads (it runs nothing).
     ``variant`` (a :class:`~springblock.paper.variants.Variant`) changes every run a recipe asks
     for; ``ensemble_dir`` puts the cache elsewhere than ``<out>/ensembles`` (shared by several
-    contexts: the variants of the sensitivity study reuse each other's runs).
+    contexts: the variants of the sensitivity study reuse each other's runs). ``resume_from``
+    (run archive files or folders, or a :class:`~springblock.studies.archive.RunArchive`): runs
+    found there are taken as done (their coefficients, without series), so that a study whose
+    runs were archived and committed elsewhere resumes, or grows to more realisations.
     """
 
     def __init__(
@@ -56,6 +60,7 @@ class Context:
         data_dir: str | os.PathLike = "docs/data",
         variant=None,
         ensemble_dir: str | os.PathLike | None = None,
+        resume_from: RunArchive | Sequence[str | os.PathLike] | None = None,
     ):
         if size not in SIZES:
             raise ConfigError("size", f"must be one of {', '.join(SIZES)}, got {size!r}")
@@ -81,6 +86,11 @@ class Context:
         # a paper.variants.Variant applied to every run asked for (the sensitivity study)
         self.variant = variant
         self._ensemble_dir = None if ensemble_dir is None else Path(ensemble_dir)
+        if resume_from is None or isinstance(resume_from, RunArchive):
+            self.archive = resume_from
+        else:
+            self.archive = RunArchive(resume_from) if len(resume_from) else None
+        self.restored = 0  # runs taken from the archive
 
     # ----- sizes -----
     @property
@@ -161,6 +171,7 @@ class Context:
         cases = list(cases)
         out: dict[str, EnsembleResult] = {}
         todo: list[tuple[str, RunSpec]] = []
+        cache = self.run_cache
         for case, spec in cases:
             spec = RunSpec(self.adjust(spec.params).replace(seed=self.base_seed), spec.surface, spec.label)
             if self.variant is not None:
@@ -176,7 +187,7 @@ class Context:
                         continue
                 except Exception:  # an unreadable cache file is recomputed
                     pass
-            e = self._from_runs(spec, R)
+            e = self._from_runs(spec, R, cache)
             if e is not None:  # every realisation finished, the ensemble file not yet written
                 e.case = case
                 save_ensemble(e, path)
@@ -230,11 +241,14 @@ class Context:
                 cases=[c for c, _ in todo],
                 progress=progress,
                 on_ensemble=save,
-                cache=self.run_cache,
+                cache=cache,
             )
             self.runs_done += n_tasks
             for (case, _), e in zip(todo, results):
                 out[case] = e
+        if cache.restored:
+            self.restored += cache.restored
+            self.log(f"{what or 'ensembles'}: {cache.restored} run(s) taken from the run archive")
         return {case: self._post(out[case]) for case, _ in cases}
 
     def _post(self, e: EnsembleResult) -> EnsembleResult:
@@ -244,12 +258,12 @@ class Context:
     @property
     def run_cache(self) -> RealisationCache:
         """Every finished realisation, kept under ``<out>/ensembles/runs/``: an interrupted batch
-        resumes run by run, and a larger R reuses the realisations of a smaller one."""
-        return RealisationCache(self.ensemble_dir / "runs")
+        resumes run by run, and a larger R reuses the realisations of a smaller one; with the
+        context's run archive behind it."""
+        return RealisationCache(self.ensemble_dir / "runs", self.archive)
 
-    def _from_runs(self, spec: RunSpec, R: int) -> EnsembleResult | None:
+    def _from_runs(self, spec: RunSpec, R: int, cache: RealisationCache) -> EnsembleResult | None:
         seeds = realisation_seeds(self.base_seed, R)
-        cache = self.run_cache
         reals = []
         for s in seeds:
             r = cache.get(spec.with_seed(s))

@@ -22,6 +22,7 @@ from springblock.paper.registry import FigureOutput, register
 from springblock.paper.report import save_figure_data, write_summary
 from springblock.paper.verdicts import Check, compare, fmt, verdict_from
 from springblock.studies.ensemble import EnsembleResult
+from springblock.studies.realisation import require_series
 from springblock.studies.stats import Stat, log_slope
 from springblock.studies.tasks import RunSpec
 
@@ -37,6 +38,8 @@ def fig1_params(n: int, kinetic: float, **kw) -> Parameters:
 def _linearity(e: EnsembleResult) -> Stat:
     """R^2 of a straight-line fit of mu(t) over [0, 0.9 t_peak], over the realisations."""
     dt = e.sample_interval
+    for r in e.realisations:
+        require_series(r, "the linearity of the static rise")
     vals = [None if r.t_peak is None else static_rise_linearity(r.mu, dt, r.t_peak) for r in e.realisations]
     return Stat.of(vals, e.seeds)
 

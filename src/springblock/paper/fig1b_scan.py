@@ -23,6 +23,7 @@ from springblock.paper.plots import damping_scan_curves
 from springblock.paper.registry import FigureOutput, register
 from springblock.paper.report import save_figure_data, write_summary
 from springblock.paper.verdicts import Check, compare, fmt
+from springblock.studies.realisation import require_series
 from springblock.studies.tasks import RunSpec
 
 # gamma/omega of the scan at the sizes 'report' and 'full': each value of 0.1 and above has its
@@ -146,6 +147,8 @@ def _late_csv(ens) -> str:
     for case, e in ens.items():
         dt = e.sample_interval
         for seed, r in zip(e.seeds, e.realisations):
+            if r.t_full is not None:
+                require_series(r, "the late kinetic statistics")
             lk = None if r.t_full is None or len(r.mu) == 0 else late_kinetic(r.mu, r.slip, r.t_full, dt, 0.5)
             values = [r.mu_s, r.mu_d, *(lk if lk is not None else (None, None))]
             w.writerow([case, seed, *("" if v is None else repr(float(v)) for v in values)])

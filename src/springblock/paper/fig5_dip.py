@@ -28,6 +28,7 @@ from springblock.paper.fig5 import STRUCTURES
 from springblock.paper.registry import FigureOutput, register
 from springblock.paper.report import save_figure_data, size_note, write_summary
 from springblock.paper.verdicts import Check, compare
+from springblock.studies.realisation import require_series
 from springblock.studies.stats import Stat, ratio
 from springblock.studies.tasks import RunSpec
 
@@ -105,6 +106,8 @@ def _static(e, definition: str) -> Stat:
     if definition == DEFINITIONS[0]:
         return e.mu_s
     dt = e.sample_interval
+    for r in e.realisations:
+        require_series(r, "the first prominent maximum of mu(t)")
     return Stat.of([first_prominent_peak(r.mu, dt, r.t_full) for r in e.realisations], e.seeds)
 
 

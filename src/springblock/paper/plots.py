@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from springblock.studies.realisation import require_series
 from springblock.viz.plot import MS, new_figure, save_figure
 
 STRUCTURE_STYLE = {
@@ -47,6 +48,7 @@ def time_series_figure(
     axes = fig.subplots(2, k, sharex="col", height_ratios=(2, 1), squeeze=False)
     for col, (e, label) in enumerate(zip(ensembles, labels)):
         r = e.realisations[realisation]
+        require_series(r, "the plot of mu(t)")
         t = np.arange(len(r.mu)) * e.sample_interval * MS
         ax, ax2 = axes[0, col], axes[1, col]
         ax.plot(t, r.mu, color="C0", lw=0.9, label=r"$\mu(t)$")

@@ -62,6 +62,7 @@ def run_variant(ctx: Context, v: Variant) -> FigureOutput:
         available_only=ctx.available_only,
         variant=v,
         ensemble_dir=ctx.ensemble_dir,
+        resume_from=ctx.archive,
     )
     rows, files = [], []
     for fig in FIGURES:
@@ -73,6 +74,7 @@ def run_variant(ctx: Context, v: Variant) -> FigureOutput:
         ]
     ctx.runs_done += vctx.runs_done
     ctx.cached += vctx.cached
+    ctx.restored += vctx.restored
     d = ctx.fig_dir(name)
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=FIELDS, lineterminator="\n")

@@ -20,9 +20,11 @@ def _natural(name: str):
 def load_all() -> dict[str, Experiment]:
     """Import every recipe module and return the registry: the figures in the paper's order, the
     videos, the studies built on the figures (``sensitivity-<variant>``: hours at full size, not
-    part of ``all``), then the analyses of data already made (``reanalysis``, ``sensitivity``)."""
+    part of ``all``), then the analyses of data already made (``reanalysis``, ``sensitivity``,
+    ``archive``)."""
     # imported for their registrations, in the paper's order
     from springblock.paper import (  # noqa: F401
+        archive,
         fig1,
         fig1b_scan,
         fig2,

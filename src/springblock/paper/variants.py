@@ -35,7 +35,7 @@ import numpy as np
 
 from springblock.errors import ConfigError
 from springblock.studies.ensemble import EnsembleResult
-from springblock.studies.realisation import Realisation
+from springblock.studies.realisation import Realisation, require_series
 from springblock.studies.tasks import RunSpec
 from springblock.surface.spec import canonical, from_spec
 
@@ -121,8 +121,9 @@ def fitting_mesh(surface: Any, n: int) -> int:
 def second_half(r: Realisation) -> Realisation:
     """``r`` with (mu_d)_M the mean of its sampled mu(t) over the second half of the kinetic
     window (from full detachment to the last sample)."""
-    if r.mu_d is None or r.t_full is None or not len(r.mu):
+    if r.mu_d is None or r.t_full is None:
         return r
+    require_series(r, "(mu_d)_M over the second half of the kinetic window")
     t = np.arange(len(r.mu)) * r.sample_interval
     good = np.isfinite(r.mu)
     t_end = t[good][-1]

@@ -2,12 +2,15 @@
 
 An interrupted batch loses only the runs in flight, and an ensemble grown from R to R' > R
 realisations reruns only the new ones (realisation k of a base seed is the same run whatever R).
+A cache may also be given a run archive (:class:`~springblock.studies.archive.RunArchive`, the
+compact committed form of another cache): a run found there is taken as done.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from springblock.studies.archive import RunArchive
 from springblock.studies.ensemble import EnsembleResult
 from springblock.studies.ensemble_io import load_ensemble, save_ensemble
 from springblock.studies.realisation import Realisation
@@ -21,13 +24,17 @@ class RealisationCache:
     A run that failed for a reason outside the model (an exception, a lost worker) is not kept;
     a file that cannot be read, or that holds another run, is ignored and the run is redone.
     ``hits`` counts the realisations found by :meth:`get` and ``stored`` those kept by
-    :meth:`put`, since this object was made (what a batch reused and what it computed).
+    :meth:`put`, since this object was made (what a batch reused and what it computed);
+    ``restored`` those of ``hits`` that came from ``archive`` (runs without their series, taken
+    where the folder has no file of their own).
     """
 
-    def __init__(self, folder: str | Path):
+    def __init__(self, folder: str | Path, archive: RunArchive | None = None):
         self.folder = Path(folder)
+        self.archive = archive
         self.hits = 0
         self.stored = 0
+        self.restored = 0
 
     def path(self, spec: RunSpec) -> Path:
         """The file of the run ``spec``."""
@@ -36,16 +43,22 @@ class RealisationCache:
     def get(self, spec: RunSpec) -> Realisation | None:
         """The realisation of ``spec`` if its file holds it, else None."""
         path = self.path(spec)
-        if not path.exists():
-            return None
-        try:
-            e = load_ensemble(path)
-        except Exception:  # unreadable (truncated, not NetCDF): recomputed
-            return None
-        if e.R != 1 or e.spec.key() != spec.key():
-            return None
-        self.hits += 1
-        return e.realisations[0]
+        e = None
+        if path.exists():
+            try:
+                e = load_ensemble(path)
+            except Exception:  # unreadable (truncated, not NetCDF): recomputed
+                e = None
+        if e is not None and e.R == 1 and e.spec.key() == spec.key():
+            self.hits += 1
+            return e.realisations[0]
+        if self.archive is not None:
+            r = self.archive.get(spec.key(), int(spec.params.seed))
+            if r is not None:
+                self.hits += 1
+                self.restored += 1
+                return r
+        return None
 
     def put(self, spec: RunSpec, realisation: Realisation) -> None:
         """Keep the realisation of ``spec`` (not if its run failed)."""

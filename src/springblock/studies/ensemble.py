@@ -29,7 +29,7 @@ from springblock.errors import ConfigError
 from springblock.model.params import Parameters
 from springblock.observe.friction_curve import late_kinetic
 from springblock.studies.executors import LocalExecutor
-from springblock.studies.realisation import Realisation, realise
+from springblock.studies.realisation import Realisation, realise, require_series
 from springblock.studies.stats import Ratio, Stat, ratio
 from springblock.studies.tasks import RunSpec, realisation_seeds
 
@@ -106,9 +106,10 @@ class EnsembleResult:
         dt = self.sample_interval
         sds, mxs, why = [], [], []
         for r in self.realisations:
-            if r.t_full is None or len(r.mu) == 0:
+            if r.t_full is None or r.is_failure:
                 late, reason = None, r.status_d
             else:
+                require_series(r, "the late kinetic statistics")
                 late = late_kinetic(r.mu, r.slip, r.t_full, dt, start)
                 reason = "ok" if late is not None else "kinetic phase too short"
             sds.append(None if late is None else late[0])

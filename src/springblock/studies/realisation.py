@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from springblock.errors import ConfigError
 from springblock.observe.friction_curve import kinetic_statistics
 from springblock.observe.result import Result
 from springblock.studies.tasks import RunSpec, execute
@@ -57,6 +58,11 @@ class Realisation:
         """Whether the run failed for a reason outside the model (an exception, a lost worker)."""
         return self.status_s.startswith("the run failed")
 
+    @property
+    def has_series(self) -> bool:
+        """Whether the recorded series are kept (not for a run read from a run archive)."""
+        return len(self.mu) > 0
+
     @classmethod
     def from_result(cls, result: Result, run_key: str) -> Realisation:
         """What the ensemble keeps of ``result``, the run ``run_key``."""
@@ -81,6 +87,18 @@ class Realisation:
             sample_interval=p.steps_per_sample * p.time_step,
             mu=np.asarray(s["mu"], dtype=float),
             slip=np.asarray(s["slip"], dtype=float),
+        )
+
+
+def require_series(r: Realisation, what: str) -> None:
+    """ConfigError if ``what`` (a statistic of the series) is asked of a finished run whose
+    series are not kept: a run read from a run archive (:mod:`springblock.studies.archive`),
+    which would otherwise give a wrong or missing number without saying why."""
+    if not r.has_series and not r.is_failure:
+        raise ConfigError(
+            "resume_from",
+            f"{what} needs the mu(t) series of run {r.run_key}, which a run archive does not keep; "
+            "run it again without --resume-from (or with an archive that lacks it)",
         )
 
 
