@@ -4,6 +4,7 @@ the periods of the paper's patterns, the table, and the study run end to end at 
 from __future__ import annotations
 
 import csv
+import dataclasses
 
 import numpy as np
 import pytest
@@ -160,3 +161,55 @@ def test_table_without_any_variant_is_refused(tmp_path):
 
     with pytest.raises(ConfigError, match="no variant has been run"):
         load_all()["sensitivity"].run(Context(tmp_path, size="tiny", quiet=True))
+
+
+def test_table_shows_a_figure_a_variant_could_not_run():
+    found = {
+        "paper": [
+            {"figure": "fig7a", "claim": "c1", "verdict": "yes"},
+            {"figure": "fig9", "claim": "c2", "verdict": "no"},
+        ],
+        "mesh-5/6": [
+            {"figure": "fig7a", "claim": "", "verdict": "not computed", "numbers": "n_d too long"},
+            {"figure": "fig9", "claim": "c2", "verdict": "yes"},
+        ],
+    }
+    header, rows = table(found)
+    assert rows == [["fig7a", "c1", "yes", "not computed"], ["fig9", "c2", "no", "yes*"]]
+
+
+def test_a_recipe_that_does_not_fit_the_variant_is_recorded_and_the_others_run(tmp_path, monkeypatch):
+    """A ConfigError of one recipe (a pattern that does not fit the variant's mesh) makes that
+    recipe 'not computed', with its reason, in checks.csv and summary.txt; the rest still run."""
+    from springblock.errors import ConfigError
+    from springblock.paper import sensitivity as sens
+    from springblock.paper.registry import FigureOutput
+    from springblock.paper.verdicts import Check
+
+    reg = load_all()
+    ran = []
+
+    def fake(fig):
+        def run(ctx):
+            ran.append(fig)
+            if fig == "fig7a":
+                raise ConfigError("surface.n_d", "20 blocks is not smaller than ny = 20")
+            return FigureOutput(fig, [], checks=[Check(f"{fig} claim", "numbers", "yes")])
+
+        return run
+
+    for fig in FIGURES:
+        monkeypatch.setitem(sens.REGISTRY, fig, dataclasses.replace(reg[fig], run=fake(fig)))
+    ctx = Context(tmp_path, size="tiny", workers=1, quiet=True, command="test")
+    try:
+        sens.run_variant(ctx, VARIANTS["mesh-5/6"])
+    finally:
+        ctx.close()
+    assert ran == list(FIGURES)
+    rows = read_checks(tmp_path)["mesh-5/6"]
+    skipped = [r for r in rows if r["figure"] == "fig7a"]
+    assert len(skipped) == 1 and skipped[0]["verdict"] == "not computed"
+    assert "n_d" in skipped[0]["numbers"] and skipped[0]["claim"] == ""
+    assert len(rows) == len(FIGURES)
+    text = (tmp_path / folder("mesh-5/6") / "summary.txt").read_text()
+    assert "fig7a: not computed: " in text and "surface.n_d" in text

@@ -4,7 +4,9 @@ the paper leaves open (:mod:`springblock.paper.variants`)?
 sensitivity-<variant>
     the recipes fig5a, fig5b, fig7a, fig7b and fig9 under one variant, at the size asked for
     (``--size``, ``--realisations``); each recipe's files in ``OUT/sensitivity-<variant>/<fig>/``
-    and every verdict in ``OUT/sensitivity-<variant>/checks.csv``. The runs are cached in
+    and every verdict in ``OUT/sensitivity-<variant>/checks.csv``. A recipe that the variant
+    cannot run (one of its patterns does not fit the variant's mesh) is recorded as not computed,
+    with the reason, and the other recipes still run. The runs are cached in
     ``OUT/ensembles`` (shared with the plain recipes: the ``paper`` variant *is* the recipes, and
     ``second-half`` re-reads their runs), so a stopped study resumes.
 sensitivity-fitting
@@ -41,6 +43,9 @@ from springblock.studies.tasks import RunSpec
 FIGURES = ("fig5a", "fig5b", "fig7a", "fig7b", "fig9")
 FIELDS = ("figure", "claim", "verdict", "numbers")
 
+NOT_COMPUTED = "not computed"
+"""The verdict of a figure that a variant cannot run (a pattern that does not fit its mesh)."""
+
 
 def folder(variant: str) -> str:
     """The target name, and folder under OUT, of one variant's runs."""
@@ -67,7 +72,15 @@ def run_variant(ctx: Context, v: Variant) -> FigureOutput:
     rows, files = [], []
     for fig in FIGURES:
         vctx.log(f"-- {name}: {fig}")
-        out = REGISTRY[fig].run(vctx)
+        try:
+            out = REGISTRY[fig].run(vctx)
+        except ConfigError as exc:
+            # A pattern of this figure does not fit the variant's mesh (e.g. a tread segment as
+            # long as a 5/6 mesh at size 'report'): the figure has no verdicts under this variant,
+            # which the table shows as NOT_COMPUTED, and the other figures still run.
+            vctx.log(f"   {fig} not computed under '{v.name}': {exc}")
+            rows.append({"figure": fig, "claim": "", "verdict": NOT_COMPUTED, "numbers": str(exc)})
+            continue
         files += out.files
         rows += [
             {"figure": fig, "claim": c.claim, "verdict": c.verdict, "numbers": c.numbers} for c in out.checks
@@ -82,7 +95,12 @@ def run_variant(ctx: Context, v: Variant) -> FigureOutput:
     w.writerows(rows)
     files.append(write_text_atomic(d / "checks.csv", buf.getvalue()))
     lines = [f"sensitivity, variant {v.name}: {v.title} (size '{ctx.size}')", ""]
-    lines += [f"{r['figure']}: {r['claim']}\n    {r['verdict']}" for r in rows]
+    lines += [
+        f"{r['figure']}: {r['claim']}\n    {r['verdict']}"
+        if r["claim"]
+        else f"{r['figure']}: {r['verdict']}: {r['numbers']}"
+        for r in rows
+    ]
     files.append(write_text_atomic(d / "summary.txt", "\n".join(lines) + "\n"))
     return FigureOutput(name, files)
 
@@ -119,11 +137,15 @@ def read_checks(out_dir: Path) -> dict[str, list[dict[str, str]]]:
 
 def table(found: dict[str, list[dict[str, str]]]) -> tuple[list[str], list[list[str]]]:
     """(header, rows): one row per (figure, claim) in the order they first appear, one column per
-    variant; a cell is the short verdict, with ``*`` where it differs from the ``paper`` column."""
+    variant; a cell is the short verdict, with ``*`` where it differs from the ``paper`` column,
+    and :data:`NOT_COMPUTED` for every claim of a figure that the variant could not run."""
     order: list[tuple[str, str]] = []
     cells: dict[tuple[str, str], dict[str, str]] = {}
+    skipped = {(name, r["figure"]) for name, rows in found.items() for r in rows if not r["claim"]}
     for name, rows in found.items():
         for r in rows:
+            if not r["claim"]:
+                continue
             key = (r["figure"], r["claim"])
             if key not in cells:
                 order.append(key)
@@ -135,8 +157,9 @@ def table(found: dict[str, list[dict[str, str]]]) -> tuple[list[str], list[list[
         base = cells[key].get("paper")
         row = list(key)
         for name in found:
-            c = cells[key].get(name, "")
-            row.append(c + ("*" if base is not None and c and c != base and name != "paper" else ""))
+            c = cells[key].get(name, NOT_COMPUTED if (name, key[0]) in skipped else "")
+            changed = base is not None and c not in ("", base, NOT_COMPUTED) and name != "paper"
+            row.append(c + ("*" if changed else ""))
         out.append(row)
     return header, out
 
