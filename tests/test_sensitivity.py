@@ -213,3 +213,15 @@ def test_a_recipe_that_does_not_fit_the_variant_is_recorded_and_the_others_run(t
     assert len(rows) == len(FIGURES)
     text = (tmp_path / folder("mesh-5/6") / "summary.txt").read_text()
     assert "fig7a: not computed: " in text and "surface.n_d" in text
+
+    # any other error (here: --available with runs missing) still stops the variant
+    def unfinished(ctx):
+        raise ConfigError("available", "fig7a: 2 of 8 ensembles are not finished")
+
+    monkeypatch.setitem(sens.REGISTRY, "fig7a", dataclasses.replace(reg["fig7a"], run=unfinished))
+    ctx = Context(tmp_path / "again", size="tiny", workers=1, quiet=True, command="test")
+    try:
+        with pytest.raises(ConfigError, match="not finished"):
+            sens.run_variant(ctx, VARIANTS["mesh-5/6"])
+    finally:
+        ctx.close()

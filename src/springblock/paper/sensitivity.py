@@ -75,6 +75,8 @@ def run_variant(ctx: Context, v: Variant) -> FigureOutput:
         try:
             out = REGISTRY[fig].run(vctx)
         except ConfigError as exc:
+            if not exc.key.startswith("surface"):
+                raise  # anything else (e.g. --available with runs missing) stops the variant
             # A pattern of this figure does not fit the variant's mesh (e.g. a tread segment as
             # long as a 5/6 mesh at size 'report'): the figure has no verdicts under this variant,
             # which the table shows as NOT_COMPUTED, and the other figures still run.
