@@ -351,3 +351,17 @@ def test_kinetic_statistics_and_static_rise_of_a_series():
     assert static_rise_linearity(bent, dt, 5 * dt) < 0.9
     assert static_rise_linearity(mu, dt, 2 * dt) is None  # fewer than three samples
     assert first_slip_time(t, slip) == 3 * dt and first_slip_time(t, np.zeros(10)) == 0.0
+
+
+def test_a_surface_that_does_not_fit_is_refused_before_any_run(tmp_path):
+    """run_ensembles checks every spec's surface before it runs anything: no run of the batch is
+    computed (none reaches the cache) when one surface does not fit its mesh."""
+    from springblock.model.params import Parameters
+
+    p = Parameters(nx=8, ny=8, kinetic_duration=2e-5)
+    good = RunSpec(p, "smooth")
+    bad = RunSpec(p, {"pattern": "tread", "n_g": 2, "n_p": 2, "n_d": 8, "n_in": 1})
+    cache = RealisationCache(tmp_path / "runs")
+    with pytest.raises(ConfigError, match="n_d"):
+        run_ensembles([good, bad], 2, cache=cache)
+    assert cache.stored == 0 and not list((tmp_path / "runs").glob("*.nc"))

@@ -220,6 +220,10 @@ def run_ensembles(
     if isinstance(realisations, bool) or not isinstance(realisations, (int, np.integer)) or realisations < 1:
         raise ConfigError("realisations", f"must be an integer >= 1, got {realisations!r}")
     specs = list(specs)
+    for spec in specs:
+        # a surface that does not fit its mesh is refused before any run of the batch, not
+        # after the runs queued ahead of it have been computed
+        spec.contact()
     cases = list(cases) if cases is not None else [""] * len(specs)
     bases = [int(spec.params.seed if base_seed is None else base_seed) for spec in specs]
     seed_lists = [realisation_seeds(b, int(realisations)) for b in bases]
