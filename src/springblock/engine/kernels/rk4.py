@@ -25,45 +25,6 @@ from springblock.engine.kernels.springs import motor_force, pair_sum
 FREE, SLIDING, RESTUCK = 0, 1, 2
 
 
-@nb.njit(**INLINE)
-def start_block(i, j, mx, my, mask, slipping, ever, thr, fric, vx, vy, moving):
-    """The step start of block (i, j) under the force (mx, my) that tests it (F_mot, with the
-    pull of moving neighbours where that option is on): its detachment, whether it moves in this
-    step (``moving``), and (F_fr_x, F_fr_y, slipping, has slipped) for the row totals.
-
-    F_fr is kinetic against the step-start velocity (against F_mot at rest) for a slipping
-    block, -F_mot for a stuck one, 0 off the contact; it is returned negated as it is summed
-    (``s += -q`` is ``s -= q`` to the bit), so the totals are those of the loop as it was."""
-    fx = 0.0
-    fy = 0.0
-    ns = 0
-    ne = 0
-    if mask[i, j]:
-        if slipping[i, j] == 0 and detaches(mx, my, thr[i, j]):
-            slipping[i, j] = 1
-            ever[i, j] = 1
-        ne = int(ever[i, j])
-        if slipping[i, j]:
-            ns = 1
-            moving[i, j] = 1
-            sp = math.sqrt(vx[i, j] * vx[i, j] + vy[i, j] * vy[i, j])
-            if sp > 0.0:
-                fx = -(fric[i, j] * vx[i, j] / sp)
-                fy = -(fric[i, j] * vy[i, j] / sp)
-            else:
-                fm = math.sqrt(mx * mx + my * my)
-                if fm > 0.0:
-                    fx = -(fric[i, j] * mx / fm)
-                    fy = -(fric[i, j] * my / fm)
-        else:
-            moving[i, j] = 0
-            fx = -mx
-            fy = -my
-    else:
-        moving[i, j] = 1
-    return fx, fy, ns, ne
-
-
 def step_start(
     ux,
     uy,
@@ -119,13 +80,12 @@ def step_start(
         nslip = 0
         never = 0
         # two copies of the row loop: the one without the pull is the loop as it was, so that a run
-        # without it compiles to the same fast code (a branch inside the loop cost 8-28 %); the
-        # block's own work is one inlined helper, so the copies differ only in the pull
+        # without it compiles to the same fast code (a branch inside the loop cost 8-28 %)
         if c.damping_pull:
             for j in range(ny):
                 mx = fmx[i, j]
                 my = fmy[i, j]
-                if mask[i, j] and slipping[i, j] == 0:
+                if c.damping_pull and mask[i, j] and slipping[i, j] == 0:
                     if sparse:
                         px, py = block_damping(c.damping_law, vx, vy, i, j, nx, ny, c.gamma_m)
                     else:
@@ -135,23 +95,61 @@ def step_start(
                 ks = at(Ks, i, j)
                 ssx += ks * (Vx * t - ux[i, j])
                 ssy += ks * (Vy * t - uy[i, j])
-                fx, fy, ns, ne = start_block(i, j, mx, my, mask, slipping, ever, thr, fric, vx, vy, moving)
-                sfx += fx
-                sfy += fy
-                nslip += ns
-                never += ne
+                if mask[i, j]:
+                    if slipping[i, j] == 0 and detaches(mx, my, thr[i, j]):
+                        slipping[i, j] = 1
+                        ever[i, j] = 1
+                    never += ever[i, j]
+                    if slipping[i, j]:
+                        nslip += 1
+                        moving[i, j] = 1
+                        # kinetic friction against the step-start velocity (against F_mot at rest)
+                        sp = math.sqrt(vx[i, j] * vx[i, j] + vy[i, j] * vy[i, j])
+                        if sp > 0.0:
+                            sfx -= fric[i, j] * vx[i, j] / sp
+                            sfy -= fric[i, j] * vy[i, j] / sp
+                        else:
+                            fm = math.sqrt(mx * mx + my * my)
+                            if fm > 0.0:
+                                sfx -= fric[i, j] * mx / fm
+                                sfy -= fric[i, j] * my / fm
+                    else:
+                        moving[i, j] = 0
+                        sfx -= mx
+                        sfy -= my
+                else:
+                    moving[i, j] = 1
         else:
             for j in range(ny):
+                mx = fmx[i, j]
+                my = fmy[i, j]
                 ks = at(Ks, i, j)
                 ssx += ks * (Vx * t - ux[i, j])
                 ssy += ks * (Vy * t - uy[i, j])
-                fx, fy, ns, ne = start_block(
-                    i, j, fmx[i, j], fmy[i, j], mask, slipping, ever, thr, fric, vx, vy, moving
-                )
-                sfx += fx
-                sfy += fy
-                nslip += ns
-                never += ne
+                if mask[i, j]:
+                    if slipping[i, j] == 0 and detaches(mx, my, thr[i, j]):
+                        slipping[i, j] = 1
+                        ever[i, j] = 1
+                    never += ever[i, j]
+                    if slipping[i, j]:
+                        nslip += 1
+                        moving[i, j] = 1
+                        # kinetic friction against the step-start velocity (against F_mot at rest)
+                        sp = math.sqrt(vx[i, j] * vx[i, j] + vy[i, j] * vy[i, j])
+                        if sp > 0.0:
+                            sfx -= fric[i, j] * vx[i, j] / sp
+                            sfy -= fric[i, j] * vy[i, j] / sp
+                        else:
+                            fm = math.sqrt(mx * mx + my * my)
+                            if fm > 0.0:
+                                sfx -= fric[i, j] * mx / fm
+                                sfy -= fric[i, j] * my / fm
+                    else:
+                        moving[i, j] = 0
+                        sfx -= mx
+                        sfy -= my
+                else:
+                    moving[i, j] = 1
         row_f[i, 0] = sfx
         row_f[i, 1] = sfy
         row_f[i, 2] = ssx
