@@ -163,9 +163,6 @@ class RunArchive:
     def __len__(self) -> int:
         return len(self._runs)
 
-    def __contains__(self, key: str) -> bool:
-        return key in self._runs
-
     def runs(self) -> dict[str, Realisation]:
         """Every archived run, by run key (a copy)."""
         return dict(self._runs)
