@@ -187,15 +187,12 @@ def test_a_study_resumes_elsewhere_from_its_archive_with_the_same_numbers(tmp_pa
 
 @pytest.mark.slow  # figure 9 at the paper's size from the committed data, running nothing (about 10 s)
 def test_the_committed_full_size_data_resume_figure_9_without_a_run(tmp_path):
-    """docs/data/fig9_full.csv holds realisations 1-5 of every run figure 9 asks for at N = 120
-    (the run keys of today's code): the recipe remakes its verdicts from them alone, and a rerun
-    at the recipe's R = 10 would compute only realisations 6-10."""
-    ctx = Context(
-        tmp_path, size="full", realisations=5, workers=1, quiet=True, resume_from=[DATA / "fig9_full.csv"]
-    )
+    """docs/data/fig9_full.csv holds all ten realisations of every run figure 9 asks for at
+    N = 120 (the run keys of today's code): the recipe remakes its verdicts from them alone."""
+    ctx = Context(tmp_path, size="full", workers=1, quiet=True, resume_from=[DATA / "fig9_full.csv"])
     out = load_all()["fig9"].run(ctx)
-    assert ctx.restored == 50 and ctx.runs_done == 0
-    assert [c.verdict.split(" (")[0] for c in out.checks] == ["yes", "partly", "yes"]  # docs/reproduction.md
+    assert ctx.restored == 100 and ctx.runs_done == 0
+    assert [c.verdict.split(" (")[0] for c in out.checks] == ["yes", "yes", "yes"]  # docs/reproduction.md
     with open(tmp_path / "fig9" / "fig9.csv", newline="") as fh:
         remade = {r["run_key"]: (r["mu_s"], r["mu_d"]) for r in csv.DictReader(fh)}
     with open(DATA / "fig9_full.csv", newline="") as fh:

@@ -210,7 +210,7 @@ AT_A_GLANCE = {
     "7a/7b (text): rotated": "yes",
     "7a/7b (text): treads can raise": "yes",
     "9: much lower": "yes",
-    "9: larger pillars lower": "partly",
+    "9: larger pillars lower": "yes",
     "9: larger pillars shrink": "yes",
 }
 
@@ -223,10 +223,12 @@ def test_old_rule_gives_the_reports_verdicts(committed):
 
 
 def test_references_are_pooled_per_seed_and_x_y_agree(committed):
-    for f in ("fig7a", "fig7b", "fig9"):
+    # smooth (mu_s)_M along x minus along y, seed by seed (docs/reproduction.md, "Statistics")
+    xy = {"fig7a": (-0.0069, 0.206), "fig7b": (-0.0069, 0.206), "fig9": (-0.0012, 0.748)}
+    for f, (value, p) in xy.items():
         assert committed.references[f].how == "per-seed mean (same seeds, different runs)"
         t = committed.smooth_xy[f]
-        assert t.value == pytest.approx(-0.0069, abs=1e-4) and t.p == pytest.approx(0.206, abs=1e-3)
+        assert t.value == pytest.approx(value, abs=1e-4) and t.p == pytest.approx(p, abs=1e-3)
     assert committed.references["fig5"].cases == ("smooth",)
 
 
