@@ -23,6 +23,7 @@ from pathlib import Path
 
 from springblock.errors import ConfigError
 from springblock.io import write_text_atomic
+from springblock.paper import pairing
 from springblock.paper.context import Context
 from springblock.paper.paired import (
     RULES,
@@ -106,6 +107,7 @@ def reanalyse(data_dir: str | Path = "docs/data") -> Reanalysis:
     for f, ref in refs.items():
         if len(ref.cases) == 2:
             out.smooth_xy[f] = smooth_x_minus_y(figures[f], ref)
+    out.notes += pairing.notes(analysis, [o.comparison for r in results for o in r.outcomes])
     if "fig1aa" in figures:
         rows_1aa, notes = fig1aa_dynamic(figures["fig1aa"])
         out.rows = rows_1aa + out.rows
