@@ -178,6 +178,7 @@ def test_a_study_resumes_elsewhere_from_its_archive_with_the_same_numbers(tmp_pa
     grow = Context(tmp_path / "b", size="tiny", realisations=3, workers=1, quiet=True, resume_from=[archive])
     reg["fig9"].run(grow)
     assert len(list((tmp_path / "b" / "ensembles" / "runs").glob("*.nc"))) == n_cases
+    assert grow.restored == 2 * n_cases  # each archived run counted once, though looked up twice
     # and its archive holds all of them, the archived ones included
     argv = ["paper", "archive", "--out", str(tmp_path / "b"), "--resume-from", str(archive), "--quiet"]
     assert main(argv) == 0

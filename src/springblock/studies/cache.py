@@ -26,15 +26,27 @@ class RealisationCache:
     ``hits`` counts the realisations found by :meth:`get` and ``stored`` those kept by
     :meth:`put`, since this object was made (what a batch reused and what it computed);
     ``restored`` those of ``hits`` that came from ``archive`` (runs without their series, taken
-    where the folder has no file of their own).
+    where the folder has no file of their own). A run looked up twice counts once.
     """
 
     def __init__(self, folder: str | Path, archive: RunArchive | None = None):
         self.folder = Path(folder)
         self.archive = archive
-        self.hits = 0
         self.stored = 0
-        self.restored = 0
+        # run keys, not calls: a caller may look a run up again (a context first tries to make a
+        # whole ensemble from finished runs, then hands the batch the ensembles it could not)
+        self._hits: set[str] = set()
+        self._restored: set[str] = set()
+
+    @property
+    def hits(self) -> int:
+        """How many distinct runs :meth:`get` found."""
+        return len(self._hits)
+
+    @property
+    def restored(self) -> int:
+        """How many of :attr:`hits` came from the archive."""
+        return len(self._restored)
 
     def path(self, spec: RunSpec) -> Path:
         """The file of the run ``spec``."""
@@ -49,14 +61,15 @@ class RealisationCache:
                 e = load_ensemble(path)
             except Exception:  # unreadable (truncated, not NetCDF): recomputed
                 e = None
-        if e is not None and e.R == 1 and e.spec.key() == spec.key():
-            self.hits += 1
+        key = spec.key()
+        if e is not None and e.R == 1 and e.spec.key() == key:
+            self._hits.add(key)
             return e.realisations[0]
         if self.archive is not None:
-            r = self.archive.get(spec.key(), int(spec.params.seed))
+            r = self.archive.get(key, int(spec.params.seed))
             if r is not None:
-                self.hits += 1
-                self.restored += 1
+                self._hits.add(key)
+                self._restored.add(key)
                 return r
         return None
 
