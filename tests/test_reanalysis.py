@@ -224,7 +224,7 @@ def test_old_rule_gives_the_reports_verdicts(committed):
 
 def test_references_are_pooled_per_seed_and_x_y_agree(committed):
     # smooth (mu_s)_M along x minus along y, seed by seed (docs/reproduction.md, "Statistics")
-    xy = {"fig7a": (-0.0069, 0.206), "fig7b": (-0.0069, 0.206), "fig9": (-0.0012, 0.748)}
+    xy = dict.fromkeys(("fig7a", "fig7b", "fig9"), (-0.0012, 0.748))  # the same ten seeds
     for f, (value, p) in xy.items():
         assert committed.references[f].how == "per-seed mean (same seeds, different runs)"
         t = committed.smooth_xy[f]
@@ -253,11 +253,15 @@ def test_the_one_pattern_verdict_that_changes(committed):
 
 
 def test_pairing_sharpens_a_pattern_against_a_pattern(committed):
-    # s6_10_4 - s6_20_4 along x: 2.5 standard errors under the old rule, p = 3.5e-4 seed by seed
+    # s6_10_4 - s6_20_4 along x: 5.4 standard errors under the old rule; seed by seed p = 3.4e-6,
+    # against 4.7e-5 unpaired (Welch): the two treads are correlated seed by seed (0.73)
     row = _row(committed, "7a: lowest for s6_10_4")
     assert row.shown == "s6_10_4 - s6_20_4, x"
-    assert row.old[0] / row.old[1] == pytest.approx(2.5, abs=0.05)
-    assert row.new.p == pytest.approx(3.5e-4, rel=0.05)
+    assert row.old[0] / row.old[1] == pytest.approx(5.35, abs=0.01)
+    assert row.new.p == pytest.approx(3.37e-6, rel=0.01)
+    data = read_figure("fig7a", DATA / "fig7a_full.csv")
+    a, b = (data.values(f"{t}, x", "mu_s") for t in ("s6_10_4", "s6_20_4"))
+    assert welch(a, b).p == pytest.approx(4.66e-5, rel=0.01) and np.corrcoef(a, b)[0, 1] > 0.7
     assert outcome(row.verdicts["new"]) == "no"
 
 
@@ -269,7 +273,7 @@ def test_multiplicity_counts(committed):
         "bonferroni": 45,
     }
     dyn = _row(committed, "7a/7b (text): treads can raise")
-    assert dyn.counts == {"old": 7, "new": 6, "holm": 3, "bonferroni": 3}
+    assert dyn.counts == {"old": 7, "new": 7, "holm": 7, "bonferroni": 7}  # 7, 6, 3, 3 at R = 5
     assert all(outcome(v) == "yes" for v in dyn.verdicts.values())
 
 
