@@ -80,7 +80,9 @@ def step_start(
         nslip = 0
         never = 0
         # two copies of the row loop: the one without the pull is the loop as it was, so that a run
-        # without it compiles to the same fast code (a branch inside the loop cost 8-28 %)
+        # without it compiles to the same fast code (a branch inside the loop cost 8-28 %). Sharing
+        # their body as one inlined helper was tried and measured 4x slower serial, 35x in sparse
+        # mode (docs/performance.md, "The shared step-start helper, tried and reverted")
         if c.damping_pull:
             for j in range(ny):
                 mx = fmx[i, j]
