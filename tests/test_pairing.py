@@ -80,5 +80,8 @@ def test_the_committed_data_pairs_as_the_report_says():
     data = Path(__file__).resolve().parents[1] / "docs" / "data"
     lines = [n for n in reanalyse(data).notes if n.startswith("pairing")]
     fig5 = [n for n in lines if n.startswith("pairing, fig5:")]
-    assert "48 patterned cases" in fig5[0] and "(mu_s)_M: mean -0.17" in fig5[0]
-    assert "(mu_d)_M: mean +0.14" in fig5[1]
+    assert "48 patterned cases" in fig5[0] and "(mu_s)_M: mean -0.10" in fig5[0]
+    assert "(mu_d)_M: mean +0.17" in fig5[1]
+    (pairs,) = [n for n in lines if "comparisons of two patterns" in n]
+    assert "133 comparisons" in pairs and "correlation median +0.08" in pairs
+    assert "standard error median 0.96" in pairs

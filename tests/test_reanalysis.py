@@ -232,24 +232,55 @@ def test_references_are_pooled_per_seed_and_x_y_agree(committed):
     assert committed.references["fig5"].cases == ("smooth",)
 
 
-def test_the_one_pattern_verdict_that_changes(committed):
+def test_no_pattern_verdict_changes_at_ten_seeds(committed):
     changed = [
         r.claim for r in committed.rows if r.figure != "1aa" and (r.changed("new") or r.changed("holm"))
     ]
-    assert changed == ["5a: longitudinal above transversal at large n_g (N = 120)"]
+    assert changed == []
     row = _row(committed, "5a: longitudinal above")
+    assert row.verdicts == dict.fromkeys(("old", "new", "holm", "bonferroni"), "yes")
+    assert row.counts == {"old": 9, "new": 9, "holm": 9, "bonferroni": 9}
+    # n_g = 15, the weakest: +0.0083 ± 0.0020 (4.2 standard errors), p = 0.004 on 9 degrees of freedom
+    assert row.shown == "n_g=15: L - T"
+    assert row.old[0] / row.old[1] == pytest.approx(4.15, abs=0.01)
+    assert row.new.p == pytest.approx(0.0043, abs=1e-4)
+    assert (row.new.low, row.new.high) == pytest.approx((0.0034, 0.0133), abs=1e-4)
+
+
+def _first_seeds(src: Path, dst: Path, k: int) -> None:
+    """``src``'s rows with only the first ``k`` realisations of each case, written to ``dst``."""
+    with open(src, newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    seen: dict[str, int] = {}
+    keep = []
+    for r in rows:  # the committed files list each case's realisations in seed order
+        seen[r["case"]] = seen.get(r["case"], 0) + 1
+        if seen[r["case"]] <= k:
+            keep.append(r)
+    with open(dst, "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(keep)
+
+
+def test_with_five_seeds_one_pattern_verdict_changed(tmp_path):
+    """Figure 5 with its first five seeds (the report's earlier R = 5): the paired t-rule then
+    left n_g = 15 of "longitudinal above transversal" unresolved (docs/reproduction.md,
+    "What R = 10 changed")."""
+    _first_seeds(DATA / "fig5_full_R10.csv", tmp_path / "fig5_full_R10.csv", 5)
+    five = reanalyse(tmp_path)
+    changed = [r.claim for r in five.rows if r.changed("new") or r.changed("holm")]
+    assert changed == ["5a: longitudinal above transversal at large n_g (N = 120)"]
+    row = _row(five, "5a: longitudinal above")
     assert row.verdicts["old"] == "yes"
-    assert outcome(row.verdicts["new"]) == "partly" and row.counts == {
-        "old": 9,
-        "new": 8,
-        "holm": 8,
-        "bonferroni": 6,
-    }
+    assert outcome(row.verdicts["new"]) == "partly"
+    assert row.counts == {"old": 9, "new": 8, "holm": 8, "bonferroni": 6}
     # n_g = 15: +0.0047 ± 0.0020 (2.3 standard errors) but p = 0.13 on 4 degrees of freedom
     assert row.shown == "n_g=15: L - T"
     assert row.old[0] / row.old[1] == pytest.approx(2.33, abs=0.01)
     assert row.new.p == pytest.approx(0.125, abs=1e-3)
     assert (row.new.low, row.new.high) == pytest.approx((-0.0021, 0.0116), abs=1e-4)
+    assert _row(five, "5b: dynamic always").counts["bonferroni"] == 45
 
 
 def test_pairing_sharpens_a_pattern_against_a_pattern(committed):
@@ -270,7 +301,7 @@ def test_multiplicity_counts(committed):
         "old": 48,
         "new": 48,
         "holm": 48,
-        "bonferroni": 45,
+        "bonferroni": 48,  # 45 with five seeds
     }
     dyn = _row(committed, "7a/7b (text): treads can raise")
     assert dyn.counts == {"old": 7, "new": 7, "holm": 7, "bonferroni": 7}  # 7, 6, 3, 3 at R = 5
@@ -294,7 +325,7 @@ def test_files_and_command(committed, tmp_path, capsys):
         comps = list(csv.DictReader(fh))
     assert len(comps) == sum(r.m for r in committed.rows if r.figure != "1aa")
     assert cli.main(["paper", "reanalysis", "--data", str(DATA), "--out", str(tmp_path), "--quiet"]) == 0
-    assert "5a: longitudinal above transversal" in capsys.readouterr().out
+    assert "1aa: (mu_d)_M decreases with N" in capsys.readouterr().out
     assert (tmp_path / "reanalysis" / "reanalysis.md").read_text(encoding="utf-8").count("\n| ") == 1 + 23
     none = ["--data", str(tmp_path / "none"), "--out", str(tmp_path), "--quiet"]
     assert cli.main(["paper", "reanalysis", *none]) == 2

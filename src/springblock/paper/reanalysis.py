@@ -6,7 +6,7 @@ figure 1aa's dynamic coefficient against N.
 
     springblock paper reanalysis [--data DATA] [--out DIR]
 
-DATA (default docs/data) holds the figures' CSVs, as committed (``fig5_full_R5.csv``,
+DATA (default docs/data) holds the figures' CSVs, as committed (``fig5_full_R10.csv``,
 ``fig7a_full.csv``, ...) or as the recipes write them (``fig5a/fig5a.csv``, ...); a figure whose
 file is absent is left out. ``DIR/reanalysis/`` receives ``reanalysis.md`` (the references, one
 table row per verdict, notes), ``reanalysis.csv`` (the table), ``comparisons.csv`` (every
@@ -44,7 +44,7 @@ from springblock.studies.stats import TTest, bonferroni, holm, t_interval
 
 # Where each figure's data is looked for in DATA: the committed name first, then a recipe's.
 FILES = {
-    "fig5": ("fig5_full_R5.csv", "fig5a/fig5a.csv"),
+    "fig5": ("fig5_full_R10.csv", "fig5a/fig5a.csv"),
     "fig7a": ("fig7a_full.csv", "fig7a/fig7a.csv"),
     "fig7b": ("fig7b_full.csv", "fig7b/fig7b.csv"),
     "fig9": ("fig9_full.csv", "fig9/fig9.csv"),

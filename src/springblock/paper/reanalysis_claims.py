@@ -139,7 +139,7 @@ def _cmp(label: str, fig: str, a: str | Diff, b: str | Diff, q: str = "mu_s", wa
 
 
 def fig5_claims(analysis: Analysis) -> list[Claim]:
-    """The claims of figures 5a and 5b at N = 120 (fig5_full_R5.csv)."""
+    """The claims of figures 5a and 5b at N = 120 (fig5_full_R10.csv)."""
     f, S = "fig5", STRUCTURES
     claims = []
     dip = []
