@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import sys
 import types
 
@@ -313,3 +314,18 @@ def test_fig5a_dip_shifts_a_mask_by_half_its_period(tmp_path):
     pillars = from_spec(shifted_mask(tmp_path, "square_pillars", 2, 8), 8, 8)
     assert pillars.mean() == from_spec({"pattern": "square_pillars", "n": 2}, 8, 8).mean()
     assert not (pillars & from_spec({"pattern": "square_pillars", "n": 2}, 8, 8)).any()
+
+
+@pytest.mark.slow  # uses made: every recipe run at size 'tiny' (20-50 s)
+def test_fig5a_dip_keeps_every_runs_first_peak(made):
+    # the first prominent maximum needs the series: it is written beside the per-realisation CSV,
+    # one row per run, and is never above the largest value of mu before full detachment
+    out, results, _ = made
+    d = out / "fig5a-dip"
+    with open(d / "fig5a-dip.csv", newline="") as fh:
+        largest = {(r["case"], r["run_key"]): float(r["mu_s"]) for r in csv.DictReader(fh)}
+    with open(d / "fig5a-dip_first_peak.csv", newline="") as fh:
+        peaks = {(r["case"], r["run_key"]): float(r["mu_s_first_peak"]) for r in csv.DictReader(fh)}
+    assert d / "fig5a-dip_first_peak.csv" in results["fig5a-dip"].files
+    assert peaks.keys() == largest.keys() and len(peaks) >= 10
+    assert all(0 < peaks[k] <= largest[k] for k in peaks)

@@ -15,13 +15,22 @@ fig5a-dip
     (:func:`springblock.observe.friction_curve.first_prominent_peak`). A structure *dips* at
     n_g = k (2 or 3) when its normalised value there is below those at k - 1 and k + 1 by more
     than 2 combined standard errors each.
+
+Besides the recipes' files it writes ``fig5a-dip_first_peak.csv``: the first prominent maximum
+of every run, which the per-realisation CSV (the largest values) does not hold and which needs
+the run's series, so that the table can be recomputed from committed files alone.
 """
 
 from __future__ import annotations
 
+import csv
+import io
+from pathlib import Path
+
 import numpy as np
 
 from springblock import surface as _surface
+from springblock.io import write_text_atomic
 from springblock.model.params import Parameters
 from springblock.observe.friction_curve import first_prominent_peak
 from springblock.paper.fig5 import STRUCTURES
@@ -63,6 +72,7 @@ def fig5_dip(ctx):
                 work.append((_case(variant, s, ng), RunSpec(p, surf)))
     ens = ctx.ensembles(work, R, name)
     files = save_figure_data(ctx, name, ens)
+    files.append(write_first_peaks(ens, d / f"{name}_first_peak.csv"))
     table, checks = [], []
     for variant in VARIANTS:
         smooth = ens[_case("exact" if variant == "exact" else "paper", "smooth")]
@@ -109,6 +119,21 @@ def _static(e, definition: str) -> Stat:
     for r in e.realisations:
         require_series(r, "the first prominent maximum of mu(t)")
     return Stat.of([first_prominent_peak(r.mu, dt, r.t_full) for r in e.realisations], e.seeds)
+
+
+def write_first_peaks(ensembles: dict, path: Path) -> Path:
+    """One row per realisation of every case: its run key, seed and (mu_s)_M as the first
+    prominent maximum of mu(t) (empty where there is none), written atomically."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(("case", "run_key", "seed", "mu_s_first_peak"))
+    for case, e in ensembles.items():
+        dt = e.sample_interval
+        for r in e.realisations:
+            require_series(r, "the first prominent maximum of mu(t)")
+            peak = first_prominent_peak(r.mu, dt, r.t_full)
+            w.writerow((case, r.run_key, r.seed, "" if peak is None else repr(float(peak))))
+    return write_text_atomic(path, buf.getvalue())
 
 
 def shifted_mask(folder, pattern: str, ng: int, n: int) -> dict:
