@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import csv
 import io
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +38,7 @@ from springblock.paper.fig5 import STRUCTURES
 from springblock.paper.registry import FigureOutput, register
 from springblock.paper.report import save_figure_data, size_note, write_summary
 from springblock.paper.verdicts import Check, compare
+from springblock.studies.ensemble_io import read_csv
 from springblock.studies.realisation import require_series
 from springblock.studies.stats import Stat, ratio
 from springblock.studies.tasks import RunSpec
@@ -73,14 +75,28 @@ def fig5_dip(ctx):
     ens = ctx.ensembles(work, R, name)
     files = save_figure_data(ctx, name, ens)
     files.append(write_first_peaks(ens, d / f"{name}_first_peak.csv"))
+    table, checks = dip_table(lambda case, definition: _static(ens[case], definition), ngs)
+    setup = [
+        f"the four structures of fig5a, n_g = n_p in {ngs}, {size_note(ctx, n)}, default parameters, kinetic "
+        f"phase {kin * 1e3:g} ms, {R} realisations; variants {', '.join(VARIANTS)} (module docstring)",
+        "normalised = mean over the realisations / the smooth mean of the same variant; a dip at n_g = k "
+        "when the value at k is below those at k - 1 and k + 1 by more than 2 combined standard errors each",
+    ]
+    files.append(write_summary(ctx, name, "figure 5a's dip examined", setup, table, checks))
+    return FigureOutput(name, files, checks=checks)
+
+
+def dip_table(static: Callable[[str, str], Stat], ngs: list[int]) -> tuple[list[str], list[Check]]:
+    """The summary's table (every variant and definition) and its dip checks, from
+    ``static(case, definition)``: (mu_s)_M of a case under one of :data:`DEFINITIONS`."""
     table, checks = [], []
     for variant in VARIANTS:
-        smooth = ens[_case("exact" if variant == "exact" else "paper", "smooth")]
+        smooth = _case("exact" if variant == "exact" else "paper", "smooth")
         for definition in DEFINITIONS:
             dips, lines = [], []
-            reference = _static(smooth, definition)  # once per variant and definition
+            reference = static(smooth, definition)  # once per variant and definition
             for s in STRUCTURES:
-                vals = [ratio(_static(ens[_case(variant, s, ng)], definition), reference) for ng in ngs]
+                vals = [ratio(static(_case(variant, s, ng), definition), reference) for ng in ngs]
                 lines.append(
                     f"    {s:<22s} " + "  ".join(f"n_g={g}: {r.format(3)}" for g, r in zip(ngs, vals))
                 )
@@ -101,14 +117,23 @@ def fig5_dip(ctx):
                     f"yes ({len(dips)} of {len(STRUCTURES)} structures)" if dips else "no",
                 )
             )
-    setup = [
-        f"the four structures of fig5a, n_g = n_p in {ngs}, {size_note(ctx, n)}, default parameters, kinetic "
-        f"phase {kin * 1e3:g} ms, {R} realisations; variants {', '.join(VARIANTS)} (module docstring)",
-        "normalised = mean over the realisations / the smooth mean of the same variant; a dip at n_g = k "
-        "when the value at k is below those at k - 1 and k + 1 by more than 2 combined standard errors each",
-    ]
-    files.append(write_summary(ctx, name, "figure 5a's dip examined", setup, table, checks))
-    return FigureOutput(name, files, checks=checks)
+    return table, checks
+
+
+def dip_table_from_files(data: Path, first_peaks: Path) -> tuple[list[str], list[Check]]:
+    """:func:`dip_table` from the files the target writes (as committed in docs/data): the
+    per-realisation CSV (the largest values) and ``*_first_peak.csv``. No run is needed."""
+    values: dict[tuple[str, str], list[float | None]] = {}
+    seeds: dict[str, list[int]] = {}
+    for row in read_csv(data):
+        values.setdefault((row["case"], DEFINITIONS[0]), []).append(row["mu_s"])
+        seeds.setdefault(row["case"], []).append(row["seed"])
+    with open(first_peaks, newline="", encoding="utf-8") as fh:
+        for row in csv.DictReader(fh):
+            peak = float(row["mu_s_first_peak"]) if row["mu_s_first_peak"] else None
+            values.setdefault((row["case"], DEFINITIONS[1]), []).append(peak)
+    ngs = sorted({int(c.rsplit("n_g=", 1)[1]) for c, _ in values if "n_g=" in c})
+    return dip_table(lambda case, definition: Stat.of(values[case, definition], seeds[case]), ngs)
 
 
 def _static(e, definition: str) -> Stat:
