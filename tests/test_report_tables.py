@@ -1,0 +1,78 @@
+"""The tables of docs/reproduction.md's full-size pattern sections (figures 5, 7 and 9 at
+N = 120), recomputed from the committed per-realisation data (docs/data): a number on the page
+that the committed runs do not give fails here."""
+
+from __future__ import annotations
+
+import csv
+from collections import defaultdict
+from pathlib import Path
+
+import pytest
+
+from springblock.studies.stats import Stat, difference, ratio
+
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+STRUCTURES = ("transversal_grooves", "longitudinal_grooves", "square_cavities", "square_pillars")
+NG = (1, 2, 3, 4, 5, 6, 8, 10, 12, 15, 20, 30)
+
+
+@pytest.fixture(scope="module")
+def page_rows() -> list[str]:
+    return [
+        line
+        for line in (DOCS / "reproduction.md").read_text(encoding="utf-8").splitlines()
+        if line.startswith("| ")
+    ]
+
+
+def _stats(name: str) -> dict[str, dict[str, Stat]]:
+    """case -> {"mu_s": Stat, "mu_d": Stat} of a committed figure CSV."""
+    values: dict[str, dict[str, list]] = defaultdict(lambda: defaultdict(list))
+    with open(DOCS / "data" / name, newline="", encoding="utf-8") as fh:
+        for r in csv.DictReader(fh):
+            for q in ("mu_s", "mu_d"):
+                values[r["case"]][q].append(float(r[q]) if r[q] else None)
+    return {c: {q: Stat.of(v) for q, v in d.items()} for c, d in values.items()}
+
+
+def _shown(rows: list[str], label: str, cells: list[str]) -> bool:
+    """Whether a table row of the page starts with ``label`` and holds exactly ``cells``."""
+    tail = " | " + " | ".join(cells) + " |"
+    return any(r.startswith(f"| {label}") and r.endswith(tail) and r.count(" | ") == len(cells) for r in rows)
+
+
+def test_figure_5_tables(page_rows):
+    st = _stats("fig5_full_R10.csv")
+    for q in ("mu_s", "mu_d"):
+        for s in STRUCTURES:
+            cells = [ratio(st[f"{s} n_g={g}"][q], st["smooth"][q]).format(3) for g in NG]
+            assert _shown(page_rows, s.replace("_", " "), cells), (q, s)
+
+
+@pytest.mark.parametrize(
+    ("name", "grooves", "treads"),
+    [
+        ("fig7a_full.csv", 6, ("s6_2_2", "s6_4_4", "s6_6_4", "s6_10_4", "s6_20_4")),
+        ("fig7b_full.csv", 20, ("s20_4_4", "s20_10_4", "s20_4_10", "s20_10_10", "s20_4_16", "s20_10_16")),
+    ],
+)
+def test_figure_7_tables(page_rows, name, grooves, treads):
+    # each direction normalised by the smooth surface sliding the same way
+    st = _stats(name)
+    cases = {f"regular grooves n_g = {grooves}": f"grooves n_g={grooves}"} | {t: t for t in treads}
+    for label, case in cases.items():
+        cells = [
+            ratio(st[f"{case}, {d}"][q], st[f"smooth, {d}"][q]).format(3)
+            for q in ("mu_s", "mu_d")
+            for d in ("x", "y")
+        ]
+        assert _shown(page_rows, f"{label} |", cells), label
+
+
+def test_figure_9_table(page_rows):
+    st = _stats("fig9_full.csv")
+    for s in ("s1", "s2", "s3", "s4"):
+        x, y = (ratio(st[f"{s}, {d}"]["mu_s"], st[f"smooth, {d}"]["mu_s"]) for d in ("x", "y"))
+        d, e = difference(y, x)  # two references: independent errors
+        assert _shown(page_rows, f"{s} (", [x.format(3), y.format(3), f"{d:+.3f} ± {e:.3f}"]), s
