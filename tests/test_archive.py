@@ -79,6 +79,9 @@ def test_archive_keeps_every_number_but_the_series_exactly(tmp_path):
         ):
             assert getattr(got, name) == getattr(r, name), name
         assert not got.has_series and r.has_series
+        # the first prominent maximum of mu(t) is archived as a number, the series are not
+        assert got.first_peak() == r.first_peak() and got.archived_first_peak == r.first_peak()
+    assert back["b"].first_peak() == 1.0 and back["a"].first_peak() is None  # a: no full detachment
     # the same runs give the same file, whatever their order
     again = write_archive(runs[::-1], tmp_path / "again.csv")
     assert again.read_bytes() == path.read_bytes()
@@ -157,6 +160,9 @@ def test_what_needs_the_series_says_so():
         e = EnsembleResult(RunSpec(Parameters(nx=8, ny=8), "smooth"), 1, [1], [r])
         e.late_kinetic()
     require_series(Realisation.failed(1, "k", RuntimeError("x")), "anything")  # a failure has none
+    with pytest.raises(ConfigError, match="first prominent maximum"):  # an archive without it
+        r.first_peak()
+    assert _real("k", 1, mu=np.zeros(0), archived_first_peak=0.25).first_peak() == 0.25
 
 
 @pytest.mark.slow  # fig9 at size 'tiny' twice (about 20 s)
@@ -184,6 +190,22 @@ def test_a_study_resumes_elsewhere_from_its_archive_with_the_same_numbers(tmp_pa
     assert main(argv) == 0
     assert len(read_archive(tmp_path / "b" / "archive" / "runs.csv")) == 3 * n_cases
     assert f"{n_cases} from the run cache" in capsys.readouterr().out
+
+
+@pytest.mark.slow  # fig5a-dip at size 'tiny' (about 15 s)
+def test_the_dip_study_resumes_from_its_archive_first_peaks_included(tmp_path):
+    # its second definition of (mu_s)_M needs the series, or the archived first peak of each run
+    reg = load_all()
+    a = reg["fig5a-dip"].run(Context(tmp_path / "a", size="tiny", workers=1, quiet=True))
+    assert main(["paper", "archive", "--out", str(tmp_path / "a"), "--quiet"]) == 0
+    archive = tmp_path / "a" / "archive" / "runs.csv"
+    again = Context(tmp_path / "b", size="tiny", workers=1, quiet=True, resume_from=[archive])
+    b = reg["fig5a-dip"].run(again)
+    assert not list((tmp_path / "b" / "ensembles" / "runs").glob("*.nc"))  # nothing computed
+    assert again.restored == len(read_archive(archive))  # the shifted masks' runs too (keyed by content)
+    assert [c.format() for c in b.checks] == [c.format() for c in a.checks]
+    peaks = "fig5a-dip/fig5a-dip_first_peak.csv"
+    assert (tmp_path / "b" / peaks).read_bytes() == (tmp_path / "a" / peaks).read_bytes()
 
 
 @pytest.mark.slow  # figure 9 at the paper's size from the committed data, running nothing (about 10 s)

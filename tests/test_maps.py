@@ -537,3 +537,35 @@ def test_the_load_share_keeps_the_total_normal_load():
     run = sb.Run(p, contact, maps=Maps(pressure={"gradient": "x", "range": [1.0, 5.0]}))
     assert run.fn.sum() == pytest.approx(p.F_N, rel=1e-14)
     assert np.all(run.fn[~contact] == 0) and run.fn[5, 0] / run.fn[0, 0] == pytest.approx(5.0)
+
+
+def test_a_file_enters_the_run_key_by_its_content_not_its_path(tmp_path):
+    # a study resumed in another folder (or a moved project) finds its runs again
+    p = sb.Parameters(nx=6, ny=6)
+    mask = np.zeros((6, 6), bool)
+    mask[::2] = True
+    for d in ("a", "b"):
+        (tmp_path / d).mkdir()
+        np.save(tmp_path / d / "m.npy", mask)
+        np.save(tmp_path / d / "e.npy", np.full((6, 6), 1e7))
+
+    def spec(d):
+        f = tmp_path / d
+        return RunSpec(
+            p,
+            {"pattern": "mask", "file": str(f / "m.npy")},
+            maps=Maps(youngs_modulus={"file": str(f / "e.npy")}),
+        )
+
+    assert spec("a").key() == spec("b").key()
+    assert spec("a").surface["file"] != spec("b").surface["file"]  # the spec still names its own file
+    np.save(tmp_path / "b" / "m.npy", ~mask)
+    assert spec("a").key() != spec("b").key()
+    levels = {
+        "pattern": "square_pillars",
+        "n": 2,
+        "levels": [{"pattern": "mask", "file": str(tmp_path / "a" / "m.npy")}],
+    }
+    moved = {**levels, "levels": [{"pattern": "mask", "file": str(tmp_path / "c.npy")}]}
+    np.save(tmp_path / "c.npy", mask)
+    assert RunSpec(p, levels).key() == RunSpec(p, moved).key()

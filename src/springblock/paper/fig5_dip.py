@@ -33,13 +33,11 @@ import numpy as np
 from springblock import surface as _surface
 from springblock.io import write_text_atomic
 from springblock.model.params import Parameters
-from springblock.observe.friction_curve import first_prominent_peak
 from springblock.paper.fig5 import STRUCTURES
 from springblock.paper.registry import FigureOutput, register
 from springblock.paper.report import save_figure_data, size_note, write_summary
 from springblock.paper.verdicts import Check, compare
 from springblock.studies.ensemble_io import read_csv
-from springblock.studies.realisation import require_series
 from springblock.studies.stats import Stat, ratio
 from springblock.studies.tasks import RunSpec
 
@@ -140,10 +138,7 @@ def _static(e, definition: str) -> Stat:
     """(mu_s)_M of an ensemble under one of :data:`DEFINITIONS`."""
     if definition == DEFINITIONS[0]:
         return e.mu_s
-    dt = e.sample_interval
-    for r in e.realisations:
-        require_series(r, "the first prominent maximum of mu(t)")
-    return Stat.of([first_prominent_peak(r.mu, dt, r.t_full) for r in e.realisations], e.seeds)
+    return Stat.of([r.first_peak() for r in e.realisations], e.seeds)
 
 
 def write_first_peaks(ensembles: dict, path: Path) -> Path:
@@ -153,10 +148,8 @@ def write_first_peaks(ensembles: dict, path: Path) -> Path:
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(("case", "run_key", "seed", "mu_s_first_peak"))
     for case, e in ensembles.items():
-        dt = e.sample_interval
         for r in e.realisations:
-            require_series(r, "the first prominent maximum of mu(t)")
-            peak = first_prominent_peak(r.mu, dt, r.t_full)
+            peak = r.first_peak()
             w.writerow((case, r.run_key, r.seed, "" if peak is None else repr(float(peak))))
     return write_text_atomic(path, buf.getvalue())
 

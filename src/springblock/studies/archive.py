@@ -9,8 +9,11 @@ about 300 bytes. A cache given an archive takes a run found there as done, so an
 from R to R' reruns only the realisations the archive lacks.
 
 A realisation read from an archive has empty series (``len(r.mu) == 0``); what needs them (the
-mu(t) plots, the first prominent maximum, the late kinetic average) says so through
-:func:`~springblock.studies.realisation.require_series` instead of returning a wrong number.
+mu(t) plots, the late kinetic average) says so through
+:func:`~springblock.studies.realisation.require_series` instead of returning a wrong number. The
+first prominent maximum of mu(t) (figure 5a's dip study) is archived as a number of its own
+(``mu_s_first_peak``), so that study resumes from an archive too; an archive written before
+that column existed lacks it, and asking for it says so.
 
 Besides its own files, an archive reads the per-realisation CSVs that the figure recipes and
 ensembles write (:func:`~springblock.studies.ensemble_io.write_csv`: ``run_key``, ``seed``,
@@ -46,6 +49,7 @@ FIELDS = (
     ("wall_time_s", "wall_time", "s"),
     ("time_step_s", "time_step", "s"),
     ("sample_interval_s", "sample_interval", "s"),
+    ("mu_s_first_peak", "archived_first_peak", "1"),
 )
 COLUMNS = tuple(f[0] for f in FIELDS)
 REQUIRED = ("run_key", "seed", "mu_s", "mu_d", "status_mu_s", "status_mu_d")
@@ -63,6 +67,14 @@ def _cell(value) -> str:
     return repr(float(value))  # round-trips exactly
 
 
+def _value(r: Realisation, attr: str):
+    """The archived value of field ``attr`` of ``r``: the first prominent maximum is computed
+    from the series where they are kept."""
+    if attr == "archived_first_peak" and r.has_series:
+        return r.first_peak()
+    return getattr(r, attr)
+
+
 def write_archive(realisations: Iterable[Realisation], path: str | Path) -> Path:
     """Write ``realisations`` (failed runs left out) as an archive file, one row per run key in
     key order (so that the same runs give the same file), atomically."""
@@ -72,7 +84,7 @@ def write_archive(realisations: Iterable[Realisation], path: str | Path) -> Path
     w.writerow(COLUMNS)
     for key in sorted(rows):
         r = rows[key]
-        w.writerow([_cell(getattr(r, attr)) for _, attr, _ in FIELDS])
+        w.writerow([_cell(_value(r, attr)) for _, attr, _ in FIELDS])
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     return write_text_atomic(path, buf.getvalue())

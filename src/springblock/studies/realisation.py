@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from springblock.errors import ConfigError
-from springblock.observe.friction_curve import kinetic_statistics
+from springblock.observe.friction_curve import first_prominent_peak, kinetic_statistics
 from springblock.observe.result import Result
 from springblock.studies.tasks import RunSpec, execute
 
@@ -27,7 +27,9 @@ class Realisation:
     standard deviation of the sampled mu(t) (the size of the stick-slip oscillations),
     ``kinetic_slip_max``/``kinetic_slip_mean`` the largest and the mean fraction of contact blocks
     slipping at once (collective slips). ``wall_time``, ``time_step`` and ``sample_interval`` are
-    in seconds; ``mu`` and ``slip`` are the recorded series.
+    in seconds; ``mu`` and ``slip`` are the recorded series. ``archived_first_peak`` is the
+    first prominent maximum of mu(t) (:meth:`first_peak`) of a run read from a run archive, which
+    keeps that number but not the series it comes from.
     """
 
     seed: int
@@ -46,6 +48,7 @@ class Realisation:
     sample_interval: float = 0.0
     mu: np.ndarray = field(default_factory=lambda: np.zeros(0))
     slip: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    archived_first_peak: float | None = None
 
     @classmethod
     def failed(cls, seed: int, run_key: str, exc: BaseException) -> Realisation:
@@ -62,6 +65,18 @@ class Realisation:
     def has_series(self) -> bool:
         """Whether the recorded series are kept (not for a run read from a run archive)."""
         return len(self.mu) > 0
+
+    def first_peak(self) -> float | None:
+        """(mu_s)_M as the first prominent maximum of mu(t) before full detachment
+        (:func:`~springblock.observe.friction_curve.first_prominent_peak`, its default
+        prominence), from the series; for a run read from a run archive, the value archived with
+        it (ConfigError, through :func:`require_series`, where the archive does not have it).
+        None without full detachment."""
+        if self.has_series or self.is_failure or self.t_full is None:
+            return first_prominent_peak(self.mu, self.sample_interval, self.t_full)
+        if self.archived_first_peak is None:
+            require_series(self, "the first prominent maximum of mu(t)")
+        return self.archived_first_peak
 
     @classmethod
     def from_result(cls, result: Result, run_key: str) -> Realisation:

@@ -44,22 +44,20 @@ class RunSpec:
         object.__setattr__(self, "maps", Maps.from_table(self.maps))
 
     def resolved(self) -> dict[str, Any]:
-        """The fully resolved configuration: every parameter (SI) and the canonical surface; a
-        mask file enters through the hash of its content, so editing the file changes the key."""
-        surf = dict(self.surface)
-        if "file" in surf:
-            surf["file_sha256"] = _file_hash(surf["file"])
+        """The fully resolved configuration: every parameter (SI) and the canonical surface. A
+        mask or map file enters through the hash of its content, not its path: editing the file
+        changes the key, and the same file in another folder (a study resumed elsewhere) is the
+        same run."""
+        surf = _by_content(dict(self.surface))
         if "levels" in surf:  # a hierarchical surface: any level may be a mask file
-            surf["levels"] = [
-                {**t, "file_sha256": _file_hash(t["file"])} if "file" in t else t for t in surf["levels"]
-            ]
+            surf["levels"] = [_by_content(dict(t)) for t in surf["levels"]]
         params = {k: _jsonable(v) for k, v in self.params.to_dict().items()}
         for k, default in ADDED_PARAMETERS.items():
             if params.get(k) == default:  # keys of runs made before the parameter existed stay valid
                 del params[k]
         out = {"params": params, "surface": surf}
         if self.maps:  # runs without maps keep the keys of the runs made before maps existed
-            out["maps"] = self.maps.fingerprint()
+            out["maps"] = _without_paths(self.maps.fingerprint())
         return out
 
     def key(self) -> str:
@@ -83,6 +81,24 @@ ADDED_PARAMETERS = {"quiet_step": 1, "quiet_margin": 1e-3, "quiet_settle": 1.0, 
 
 def _jsonable(v):
     return list(v) if isinstance(v, tuple) else v
+
+
+def _by_content(table: dict[str, Any]) -> dict[str, Any]:
+    """``table`` with its ``file`` path replaced by the SHA-256 of the file's content."""
+    if "file" in table:
+        table["file_sha256"] = _file_hash(table.pop("file"))
+    return table
+
+
+def _without_paths(fingerprint: Any) -> Any:
+    """A maps fingerprint without the paths of its files (their content hashes stay)."""
+    if isinstance(fingerprint, dict):
+        return {
+            k: _without_paths(v)
+            for k, v in fingerprint.items()
+            if not (k == "file" and "file_sha256" in fingerprint)
+        }
+    return fingerprint
 
 
 def _file_hash(path) -> str:
