@@ -206,6 +206,12 @@ def test_the_dip_study_resumes_from_its_archive_first_peaks_included(tmp_path):
     assert [c.format() for c in b.checks] == [c.format() for c in a.checks]
     peaks = "fig5a-dip/fig5a-dip_first_peak.csv"
     assert (tmp_path / "b" / peaks).read_bytes() == (tmp_path / "a" / peaks).read_bytes()
+    # again in the same folder: now from the ensembles it saved, which keep the archived peaks
+    (tmp_path / "b" / peaks).unlink()
+    twice = Context(tmp_path / "b", size="tiny", workers=1, quiet=True)
+    reg["fig5a-dip"].run(twice)
+    assert twice.runs_done == 0 and twice.cached > 0
+    assert (tmp_path / "b" / peaks).read_bytes() == (tmp_path / "a" / peaks).read_bytes()
 
 
 @pytest.mark.slow  # figure 9 at the paper's size from the committed data, running nothing (about 10 s)

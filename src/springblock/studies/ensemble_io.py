@@ -145,6 +145,13 @@ def ensemble_to_dataset(e: EnsembleResult) -> xr.Dataset:
             {"units": "1", "long_name": "fraction of contact blocks slipping, NaN-padded"},
         ),
     }
+    if any(r.archived_first_peak is not None for r in e.realisations):
+        # runs taken from a run archive: their series are not kept, their first peak is
+        data_vars["mu_s_first_peak"] = (
+            "realisation",
+            col("archived_first_peak"),
+            {"units": "1", "long_name": "first prominent maximum of mu(t) of an archived run"},
+        )
     coords = {
         "realisation": ("realisation", np.arange(R)),
         "time": ("time", np.arange(T) * e.sample_interval, unit_s),
@@ -226,6 +233,7 @@ def ensemble_from_dataset(ds: xr.Dataset) -> EnsembleResult:
                 sample_interval=dt,
                 mu=mu[:n].copy(),
                 slip=ds["fraction_slipping"].values[k][:n].copy(),
+                archived_first_peak=val("mu_s_first_peak", k) if "mu_s_first_peak" in ds else None,
             )
         )
     known = set(params.to_attrs()) | _OWN_ATTRS
