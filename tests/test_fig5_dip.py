@@ -11,7 +11,7 @@ import pytest
 from springblock.paper.fig5_dip import DEFINITIONS, VARIANTS, dip_table_from_files
 
 DATA = Path(__file__).resolve().parents[1] / "docs" / "data"
-COMMITTED = ["fig5a_dip_report_R4"]
+COMMITTED = ["fig5a_dip_report_R4", "fig5a_dip_full_R5"]
 
 
 @pytest.mark.parametrize("stem", COMMITTED)
@@ -74,4 +74,4 @@ def test_the_full_size_paper_and_exact_rows_on_the_page_come_from_the_committed_
     largest = ratio(stat(ex, six), stat(ex, "smooth")).value
     assert (round(first, 3), round(largest, 3)) == (0.741, 0.829)
     for s, (paper, exact) in cells.items():
-        assert f"| {s.replace('_', ' ')} | {paper} | {exact} |" in page, s
+        assert f"| {s.replace('_', ' ')} | {paper} | {exact} | " in page, s
