@@ -48,16 +48,14 @@ class RunSpec:
         mask or map file enters through the hash of its content, not its path: editing the file
         changes the key, and the same file in another folder (a study resumed elsewhere) is the
         same run."""
-        surf = _by_content(dict(self.surface))
-        if "levels" in surf:  # a hierarchical surface: any level may be a mask file
-            surf["levels"] = [_by_content(dict(t)) for t in surf["levels"]]
+        surf = _by_content(self.surface)  # a hierarchical surface's levels too
         params = {k: _jsonable(v) for k, v in self.params.to_dict().items()}
         for k, default in ADDED_PARAMETERS.items():
             if params.get(k) == default:  # keys of runs made before the parameter existed stay valid
                 del params[k]
         out = {"params": params, "surface": surf}
         if self.maps:  # runs without maps keep the keys of the runs made before maps existed
-            out["maps"] = _without_paths(self.maps.fingerprint())
+            out["maps"] = _by_content(self.maps.fingerprint())
         return out
 
     def key(self) -> str:
@@ -83,22 +81,17 @@ def _jsonable(v):
     return list(v) if isinstance(v, tuple) else v
 
 
-def _by_content(table: dict[str, Any]) -> dict[str, Any]:
-    """``table`` with its ``file`` path replaced by the SHA-256 of the file's content."""
-    if "file" in table:
-        table["file_sha256"] = _file_hash(table.pop("file"))
-    return table
-
-
-def _without_paths(fingerprint: Any) -> Any:
-    """A maps fingerprint without the paths of its files (their content hashes stay)."""
-    if isinstance(fingerprint, dict):
-        return {
-            k: _without_paths(v)
-            for k, v in fingerprint.items()
-            if not (k == "file" and "file_sha256" in fingerprint)
-        }
-    return fingerprint
+def _by_content(spec: Any) -> Any:
+    """``spec`` (a surface table, a maps fingerprint) with every ``file`` path replaced by the
+    SHA-256 of the file's content (kept where the fingerprint already holds it)."""
+    if isinstance(spec, list):
+        return [_by_content(v) if isinstance(v, dict) else v for v in spec]
+    if not isinstance(spec, dict):
+        return spec
+    out = {k: _by_content(v) for k, v in spec.items() if k != "file"}
+    if "file" in spec and "file_sha256" not in out:
+        out["file_sha256"] = _file_hash(spec["file"])
+    return out
 
 
 def _file_hash(path) -> str:
