@@ -67,7 +67,7 @@ def test_the_full_size_paper_and_exact_rows_on_the_page_come_from_the_committed_
         for s in STRUCTURES:
             values = [ratio(stat(p, {"pattern": s, "n": g}), ref).value for g in (1, 2, 3, 4)]
             cells[s].append(" / ".join(f"{v:.3f}" for v in values))
-        # exact, n_g = 6: a later maximum of mu(t) is the higher one (0.741 against 0.829)
+    # exact, n_g = 6: a later maximum of mu(t) is the higher one (0.741 against 0.829)
     six = {"pattern": "transversal_grooves", "n": 6}
     ex = base.replace(stiffness="exact")
     first = ratio(stat(ex, six, peak=True), stat(ex, "smooth", peak=True)).value
