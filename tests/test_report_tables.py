@@ -4,12 +4,11 @@ that the committed runs do not give fails here."""
 
 from __future__ import annotations
 
-import csv
-from collections import defaultdict
 from pathlib import Path
 
 import pytest
 
+from springblock.paper.paired import read_figure
 from springblock.studies.stats import Stat, difference, ratio
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
@@ -28,12 +27,8 @@ def page_rows() -> list[str]:
 
 def _stats(name: str) -> dict[str, dict[str, Stat]]:
     """case -> {"mu_s": Stat, "mu_d": Stat} of a committed figure CSV."""
-    values: dict[str, dict[str, list]] = defaultdict(lambda: defaultdict(list))
-    with open(DOCS / "data" / name, newline="", encoding="utf-8") as fh:
-        for r in csv.DictReader(fh):
-            for q in ("mu_s", "mu_d"):
-                values[r["case"]][q].append(float(r[q]) if r[q] else None)
-    return {c: {q: Stat.of(v) for q, v in d.items()} for c, d in values.items()}
+    data = read_figure(name, DOCS / "data" / name)
+    return {c: {q: data.stat(c, q) for q in ("mu_s", "mu_d")} for c in data.runs}
 
 
 def _shown(rows: list[str], label: str, cells: list[str]) -> bool:
