@@ -156,6 +156,46 @@ def test_study_end_to_end(study):
     assert all(c.outcome in ("yes", "no") for c in fit.checks)
 
 
+@pytest.mark.slow  # uses the study above
+def test_a_variant_resumed_from_figure_csvs_says_what_it_cannot_do(study, tmp_path):
+    """Resumed from the per-realisation CSVs of the paper runs (no series, no t_full), a study
+    that cannot be made from them says so in one line instead of giving numbers: second-half
+    needs the series (it used to keep the whole-window (mu_d)_M without a word), and shifted
+    with --available finds only the smooth reference (it used to fail with an IndexError)."""
+    from springblock.errors import ConfigError
+
+    out, _, _ = study
+    csvs = [str(out / "sensitivity-paper" / "fig5a" / "fig5a.csv")]
+    reg = load_all()
+    for name, target, match in (
+        ("second-half", "fig5b", "second half of the kinetic window needs the mu"),
+        ("shifted", "fig5a", "no n_g is finished for all four structures"),
+    ):
+        ctx = Context(
+            tmp_path / name,
+            size="tiny",
+            workers=1,
+            quiet=True,
+            available_only=True,
+            variant=VARIANTS[name],
+            resume_from=csvs,
+        )
+        try:
+            with pytest.raises(ConfigError, match=match):
+                reg[target].run(ctx)
+        finally:
+            ctx.close()
+
+
+def test_second_half_of_a_run_without_series_is_refused():
+    from springblock.errors import ConfigError
+
+    # as read from a figure's CSV: coefficients, no series, no t_full
+    r = Realisation(1, "k", 1.0, 0.5, "ok", "ok")
+    with pytest.raises(ConfigError, match="needs the mu"):
+        second_half(r)
+
+
 def test_table_without_any_variant_is_refused(tmp_path):
     from springblock.errors import ConfigError
 

@@ -63,6 +63,10 @@ def _run(ctx):
         )
     # with --available, the n_g values finished for all four structures (the others are left out)
     ngs = [ng for ng in ngs if ng < n and all(f"{s} n_g={ng}" in ens for s in STRUCTURES)]
+    if not ngs:
+        raise ConfigError(
+            "available", "fig5: no n_g is finished for all four structures yet; nothing to plot"
+        )
     cases = ["smooth"] + [f"{s} n_g={ng}" for s in STRUCTURES for ng in ngs]
     return n, ngs, R, kin, {c: ens[c] for c in cases}
 
