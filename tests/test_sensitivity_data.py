@@ -6,6 +6,8 @@ committed per-run CSVs (the recipes run again, every run taken from those files,
 A column recomputed here has run keys that today's code gives its runs. Two report-size columns
 cannot be: `second-half` needs the series (it refuses, tests/test_sensitivity.py), and the
 `shifted` rows carry the run keys of before the mask-file keys went by content (CHANGELOG).
+`mesh-5/6` cannot run figure 7a at size report: recomputed with nothing to compute, that figure
+must still come out "not computed" (it used to stop the column as "not finished").
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ DATA = ROOT / "docs" / "data"
 PAGE = ROOT / "docs" / "reproduction.md"
 
 # (committed folder, size, realisations, the variants recomputed from their CSVs)
-STUDIES = {"sensitivity_report": ("report", 4, ("paper", "exact"))}
+STUDIES = {"sensitivity_report": ("report", 4, ("paper", "exact", "mesh-5/6"))}
 
 
 def _table_lines(text: str) -> list[str]:

@@ -196,6 +196,10 @@ class Context:
                 continue
             todo.append((case, spec))
         if todo and self.available_only:
+            for _, spec in todo:
+                # a surface that does not fit its mesh is that error (the sensitivity study records
+                # the figure as not computed), not "not finished": it never could be
+                spec.contact()
             label = what or "ensembles"
             if not partial or not out:
                 raise ConfigError(
