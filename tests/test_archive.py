@@ -163,6 +163,16 @@ def test_what_needs_the_series_says_so():
     with pytest.raises(ConfigError, match="first prominent maximum"):  # an archive without it
         r.first_peak()
     assert _real("k", 1, mu=np.zeros(0), archived_first_peak=0.25).first_peak() == 0.25
+    # as read from a figure's CSV: no series and no t_full either; it used to give None ("undefined"
+    # in the dip study's table) without a word
+    csv_row = _real("k", 1, mu=np.zeros(0), slip=np.zeros(0), t_full=None, t_peak=None)
+    with pytest.raises(ConfigError, match="first prominent maximum"):
+        csv_row.first_peak()
+    with pytest.raises(ConfigError, match="needs the mu.t. series"):
+        second_half(csv_row)
+    # a run that never fully detached has no first peak, archived or not
+    never = _real("k", 1, mu_s=None, mu_d=None, status_s="run too short", t_full=None, mu=np.zeros(0))
+    assert never.first_peak() is None
 
 
 @pytest.mark.slow  # fig9 at size 'tiny' twice (about 20 s)

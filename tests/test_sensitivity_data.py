@@ -3,9 +3,10 @@
 is rebuilt from the committed verdicts, and the verdicts of a column are recomputed from its
 committed per-run CSVs (the recipes run again, every run taken from those files, none computed).
 
-A column recomputed here has run keys that today's code gives its runs. Two report-size columns
-cannot be: `second-half` needs the series (it refuses, tests/test_sensitivity.py), and the
-`shifted` rows carry the run keys of before the mask-file keys went by content (CHANGELOG).
+A column recomputed here has run keys that today's code gives its runs. `second-half` cannot be:
+it needs the series (it refuses, tests/test_sensitivity.py). The `shifted` rows were given
+today's keys by `tools/rekey.py` (they carried the path-dependent keys of mask files, CHANGELOG);
+that they are all found again, and give the committed verdicts, is what checks the new keys.
 `mesh-5/6` cannot run figure 7a at size report: recomputed with nothing to compute, that figure
 must still come out "not computed" (it used to stop the column as "not finished").
 """
@@ -26,7 +27,7 @@ DATA = ROOT / "docs" / "data"
 PAGE = ROOT / "docs" / "reproduction.md"
 
 # (committed folder, size, realisations, the variants recomputed from their CSVs)
-STUDIES = {"sensitivity_report": ("report", 4, ("paper", "exact", "mesh-5/6"))}
+STUDIES = {"sensitivity_report": ("report", 4, ("paper", "exact", "mesh-5/6", "shifted"))}
 
 
 def _table_lines(text: str) -> list[str]:

@@ -46,13 +46,18 @@ class _Recorder(Context):
         raise _Recorded
 
 
-def recorded_cases(figure: str, size: str) -> dict[str, RunSpec]:
-    """The cases of ``figure``'s first batch, by name, as specs under the base seed."""
-    with tempfile.TemporaryDirectory() as tmp:
-        ctx = _Recorder(tmp, size=size, workers=1, quiet=True)
-        with contextlib.suppress(_Recorded):
-            load_all()[figure].run(ctx)
-        return ctx.cases
+def recorded_cases(figure: str, size: str, variant=None, folder=None) -> dict[str, RunSpec]:
+    """The cases of ``figure``'s first batch, by name, as specs under the base seed (under the
+    sensitivity study's ``variant``, a :class:`~springblock.paper.variants.Variant`, if given).
+    A variant that writes mask files (``shifted``) writes them under ``folder``, which must then be
+    given and kept while the specs are used (their run keys read the files)."""
+    if folder is None:
+        with tempfile.TemporaryDirectory() as tmp:
+            return recorded_cases(figure, size, variant, tmp)
+    ctx = _Recorder(folder, size=size, workers=1, quiet=True, variant=variant)
+    with contextlib.suppress(_Recorded):
+        load_all()[figure].run(ctx)
+    return ctx.cases
 
 
 def main(argv: list[str] | None = None) -> int:

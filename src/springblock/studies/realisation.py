@@ -72,8 +72,12 @@ class Realisation:
         prominence), from the series; for a run read from a run archive, the value archived with
         it (ConfigError, through :func:`require_series`, where the archive does not have it).
         None without full detachment."""
-        if self.has_series or self.is_failure or self.t_full is None:
+        if self.has_series or self.is_failure:
             return first_prominent_peak(self.mu, self.sample_interval, self.t_full)
+        # read from an archive, or from a figure's CSV, which has no times: no full detachment
+        # (no first peak) shows as no t_full in an archive and as no (mu_s)_M in both
+        if self.mu_s is None or (self.t_full is None and self.t_peak is not None):
+            return None
         if self.archived_first_peak is None:
             require_series(self, "the first prominent maximum of mu(t)")
         return self.archived_first_peak
@@ -112,8 +116,8 @@ def require_series(r: Realisation, what: str) -> None:
     if not r.has_series and not r.is_failure:
         raise ConfigError(
             "resume_from",
-            f"{what} needs the mu(t) series of run {r.run_key}, which a run archive does not keep; "
-            "run it again without --resume-from (or with an archive that lacks it)",
+            f"{what} needs the mu(t) series of run {r.run_key}, which a run archive (or a figure's "
+            "CSV) does not keep; run it again without --resume-from",
         )
 
 
