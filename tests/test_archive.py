@@ -170,6 +170,8 @@ def test_what_needs_the_series_says_so():
         csv_row.first_peak()
     with pytest.raises(ConfigError, match="needs the mu.t. series"):
         second_half(csv_row)
+    with pytest.raises(ConfigError, match="late kinetic"):
+        EnsembleResult(RunSpec(Parameters(nx=8, ny=8), "smooth"), 1, [1], [csv_row]).late_kinetic()
     # a run that never fully detached has no first peak, archived or not
     never = _real("k", 1, mu_s=None, mu_d=None, status_s="run too short", t_full=None, mu=np.zeros(0))
     assert never.first_peak() is None
