@@ -26,8 +26,17 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "docs" / "data"
 PAGE = ROOT / "docs" / "reproduction.md"
 
-# (committed folder, size, realisations, the variants recomputed from their CSVs)
-STUDIES = {"sensitivity_report": ("report", 4, ("paper", "exact", "mesh-5/6", "shifted"))}
+# committed folder: (size, realisations, the variants recomputed from their CSVs). At size full
+# the paper column's runs are the figures' own committed CSVs (docs/data), not copies.
+STUDIES = {
+    "sensitivity_report": ("report", 4, ("paper", "exact", "mesh-5/6", "shifted")),
+    "sensitivity_full": ("full", 5, ("paper", "exact")),
+}
+
+
+def _runs_of(folder: str, variant: str) -> Path:
+    here = DATA / folder / f"sensitivity-{variant.replace('/', '_')}"
+    return DATA if folder == "sensitivity_full" and variant == "paper" else here
 
 
 def _table_lines(text: str) -> list[str]:
@@ -42,15 +51,16 @@ def _table_lines(text: str) -> list[str]:
     return rows
 
 
-def _section(text: str, title: str) -> str:
-    start = text.index(title)
-    end = text.find("\n## ", start)
-    return text[start : end if end > 0 else None]
-
-
-def test_the_page_shows_the_committed_report_size_table():
-    committed = _table_lines((DATA / "sensitivity_report" / "sensitivity" / "sensitivity.md").read_text())
-    section = _section(PAGE.read_text(), "**What has been computed: size `report`")
+@pytest.mark.parametrize(
+    ("folder", "title"),
+    [
+        ("sensitivity_report", "**What has been computed: size `report`"),
+        ("sensitivity_full", "**What has been computed at size `full`"),
+    ],
+)
+def test_the_page_shows_the_committed_table(folder, title):
+    committed = _table_lines((DATA / folder / "sensitivity" / "sensitivity.md").read_text())
+    section = PAGE.read_text()[PAGE.read_text().index(title) :]
     assert _table_lines(section) == committed
     assert len(committed) == 2 + 23
 
@@ -79,7 +89,7 @@ def test_a_column_is_recomputed_from_its_committed_runs(folder, variant, tmp_pat
         workers=1,
         quiet=True,
         available_only=True,  # nothing is computed: a run missing from the files is an error
-        resume_from=[str(here)],
+        resume_from=[str(_runs_of(folder, variant))],
     )
     try:
         run_variant(ctx, v)
