@@ -123,3 +123,13 @@ def test_numbers_of_figure_7b_readings_at_five_seeds():
         section = page[page.index(f"**7b in the {reading} reading at R = 5**") :][:700]
         for case, d in where:
             assert _norm(r5[reading], case, d) in section, (reading, case, d)
+
+
+def test_numbers_of_figure_7a_under_exact_stiffness():
+    page = (DOCS / "reproduction.md").read_text(encoding="utf-8")
+    section = page[page.index("**At R = 10 the same** (figure 7a under `exact`") :][:900]
+    st = _stats("fig7a_exact_R10.csv")
+    assert all(st[c]["mu_s"].n == 10 for c in st)
+    assert f"grooves n_g = 6 read {_norm(st, 'grooves n_g=6', 'x')}" in section
+    for t in ("s6_6_4", "s6_10_4", "s6_4_4", "s6_20_4", "s6_2_2"):
+        assert _norm(st, t, "x").split(" ±")[0] in section, t
