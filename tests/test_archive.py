@@ -175,6 +175,7 @@ def test_what_needs_the_series_says_so():
     # a run that never fully detached has no first peak, archived or not
     never = _real("k", 1, mu_s=None, mu_d=None, status_s="run too short", t_full=None, mu=np.zeros(0))
     assert never.first_peak() is None
+    assert csv_row.fully_detached and not never.fully_detached
 
 
 @pytest.mark.slow  # fig9 at size 'tiny' twice (about 20 s)

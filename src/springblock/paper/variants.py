@@ -121,13 +121,9 @@ def fitting_mesh(surface: Any, n: int) -> int:
 def second_half(r: Realisation) -> Realisation:
     """``r`` with (mu_d)_M the mean of its sampled mu(t) over the second half of the kinetic
     window (from full detachment to the last sample)."""
-    if r.mu_d is None:
+    if r.mu_d is None or not r.fully_detached:
         return r
-    # before the look at t_full: a run read from a figure's CSV has neither series nor t_full,
-    # and would otherwise keep its whole-window (mu_d)_M without a word
     require_series(r, "(mu_d)_M over the second half of the kinetic window")
-    if r.t_full is None:
-        return r
     t = np.arange(len(r.mu)) * r.sample_interval
     good = np.isfinite(r.mu)
     t_end = t[good][-1]

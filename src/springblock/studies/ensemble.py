@@ -106,9 +106,7 @@ class EnsembleResult:
         dt = self.sample_interval
         sds, mxs, why = [], [], []
         for r in self.realisations:
-            # no full detachment: no t_full, and no (mu_s)_M where there are no series (a figure's
-            # CSV has no times: the missing t_full of its runs says nothing)
-            if r.is_failure or r.mu_s is None or (r.has_series and r.t_full is None):
+            if r.is_failure or not r.fully_detached:
                 late, reason = None, r.status_d
             else:
                 require_series(r, "the late kinetic statistics")

@@ -66,6 +66,15 @@ class Realisation:
         """Whether the recorded series are kept (not for a run read from a run archive)."""
         return len(self.mu) > 0
 
+    @property
+    def fully_detached(self) -> bool:
+        """Whether the run reached full detachment (False for a failure). A figure's CSV keeps
+        no times, so for its runs (no series, no t_peak) this is read from (mu_s)_M, which is
+        None exactly when full detachment was not reached."""
+        if self.has_series or self.t_peak is not None:
+            return self.t_full is not None
+        return self.mu_s is not None
+
     def first_peak(self) -> float | None:
         """(mu_s)_M as the first prominent maximum of mu(t) before full detachment
         (:func:`~springblock.observe.friction_curve.first_prominent_peak`, its default
@@ -74,9 +83,7 @@ class Realisation:
         None without full detachment."""
         if self.has_series or self.is_failure:
             return first_prominent_peak(self.mu, self.sample_interval, self.t_full)
-        # read from an archive, or from a figure's CSV, which has no times: no full detachment
-        # (no first peak) shows as no t_full in an archive and as no (mu_s)_M in both
-        if self.mu_s is None or (self.t_full is None and self.t_peak is not None):
+        if not self.fully_detached:
             return None
         if self.archived_first_peak is None:
             require_series(self, "the first prominent maximum of mu(t)")
