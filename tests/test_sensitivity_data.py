@@ -30,7 +30,7 @@ PAGE = ROOT / "docs" / "reproduction.md"
 # the paper column's runs are the figures' own committed CSVs (docs/data), not copies.
 STUDIES = {
     "sensitivity_report": ("report", 4, ("paper", "exact", "mesh-5/6", "shifted")),
-    "sensitivity_full": ("full", 5, ("paper", "exact")),
+    "sensitivity_full": ("full", 5, ("paper", "exact", "no-redraw")),
 }
 
 
